@@ -1,0 +1,75 @@
+# Gesticulate: the two commands are `make run` (serve the app) and `make test` (every test).
+# Both install what they need: Debian packages (when run as root), a Python venv, npm packages.
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+HOST   ?= 127.0.0.1
+PORT   ?= 8000
+APT_RUN  := python3 python3-venv nodejs npm
+APT_TEST := chromium fonts-dejavu-core
+export PIP_DISABLE_PIP_VERSION_CHECK := 1
+
+.PHONY: run test serve lint pytest frontend-test e2e apt-run apt-test check-node clean bench-import check-retarget
+
+run: apt-run check-node $(VENV)/.runtime node_modules/.installed frontend/dist/index.html
+	$(PY) -m gesticulate serve --host $(HOST) --port $(PORT)
+
+test: apt-run apt-test check-node $(VENV)/.dev node_modules/.installed
+	@start=$$(date +%s); \
+	$(MAKE) --no-print-directory lint pytest frontend-test e2e && \
+	echo "make test: all suites passed in $$(( $$(date +%s) - start )) s"
+
+# --- installs -------------------------------------------------------------------------
+apt-run:
+	@./scripts/apt-ensure.sh $(APT_RUN)
+
+apt-test:
+	@./scripts/apt-ensure.sh $(APT_TEST)
+
+check-node:
+	@node -e 'const [a,b]=process.versions.node.split(".").map(Number); if (a<20||(a===20&&b<19)) { console.error("Node.js >= 20.19 is needed (found "+process.versions.node+")"); process.exit(1) }'
+
+$(VENV)/bin/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(VENV)/.runtime: pyproject.toml | $(VENV)/bin/python
+	$(PY) -m pip install -q -e .
+	@touch $@
+
+$(VENV)/.dev: pyproject.toml | $(VENV)/bin/python
+	$(PY) -m pip install -q -e ".[dev]"
+	@touch $@ $(VENV)/.runtime
+
+node_modules/.installed: package.json package-lock.json frontend/package.json e2e/package.json
+	npm ci --no-audit --no-fund
+	@touch $@
+
+frontend/dist/index.html: node_modules/.installed $(shell find frontend/src frontend/index.html shared -type f 2>/dev/null)
+	npm run build
+
+# --- test suites ----------------------------------------------------------------------
+lint:
+	$(VENV)/bin/ruff check backend tests
+
+pytest:
+	$(PY) -m pytest -p no:cacheprovider tests
+
+frontend-test:
+	$(PY) tests/fixtures/write_frontend_fixture.py build/fixtures
+	npm run typecheck
+	GESTICULATE_BVH_FIXTURE=$(CURDIR)/build/fixtures/canonical.bvh npm run test:unit
+
+e2e: frontend/dist/index.html
+	$(PY) tests/fixtures/write_frontend_fixture.py build/fixtures
+	CI=1 npm run e2e
+
+# --- measurements ---------------------------------------------------------------------
+check-retarget: $(VENV)/.runtime
+	$(PY) -m gesticulate check-retarget --images docs/images
+
+bench-import: $(VENV)/.runtime
+	$(PY) benchmarks/bench_import.py
+
+clean:
+	rm -rf build frontend/dist test-results e2e/test-results

@@ -1,0 +1,3 @@
+from gesticulate.cli import main
+
+raise SystemExit(main())

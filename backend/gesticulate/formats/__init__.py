@@ -1,0 +1,1 @@
+"""File formats: BVH and the joint-rotation JSON shared with the frontend."""

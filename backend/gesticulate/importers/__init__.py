@@ -1,0 +1,1 @@
+"""Importers: real motion data of other rigs, retargeted onto the canonical skeleton."""

@@ -1,0 +1,102 @@
+"""FastAPI application: the motion viewer's API and the built frontend."""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from fastapi import FastAPI, HTTPException, UploadFile
+from fastapi.responses import HTMLResponse
+from fastapi.staticfiles import StaticFiles
+
+from gesticulate import __version__
+from gesticulate.formats.bvh import BvhError
+from gesticulate.formats.motion_json import motion_to_json
+from gesticulate.importers.catalog import Take, find_takes
+from gesticulate.importers.detect import import_bvh_text
+from gesticulate.paths import FRONTEND_DIST, default_data_root
+
+MAX_BVH_BYTES = 32 * 1024 * 1024
+
+
+@dataclass
+class Settings:
+    data_root: Path = field(default_factory=default_data_root)
+    frontend_dist: Path = FRONTEND_DIST
+    motion_cache_size: int = 32
+
+
+class MotionCache:
+    """The last few sample motions as JSON documents (retargeting takes ~0.1 s each)."""
+
+    def __init__(self, size: int) -> None:
+        self._size = size
+        self._items: OrderedDict[str, dict[str, Any]] = OrderedDict()
+
+    def get(self, take: Take) -> dict[str, Any]:
+        if take.id in self._items:
+            self._items.move_to_end(take.id)
+            return self._items[take.id]
+        doc = motion_to_json(take.load())
+        doc["meta"].update({"id": take.id, "source": take.source, "style": take.style})
+        self._items[take.id] = doc
+        if len(self._items) > self._size:
+            self._items.popitem(last=False)
+        return doc
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or Settings()
+    app = FastAPI(title="Gesticulate", version=__version__, description="Speech in, 3D gestures out.")
+    takes = {t.id: t for t in find_takes(settings.data_root)}
+    cache = MotionCache(settings.motion_cache_size)
+
+    @app.get("/api/health")
+    def health() -> dict[str, str]:
+        return {"status": "ok", "version": __version__}
+
+    @app.get("/api/samples")
+    def samples() -> list[dict[str, Any]]:
+        """Real takes of the data folder that the viewer can play."""
+        return [
+            {"id": t.id, "source": t.source, "name": t.name, "style": t.style, "frames": t.frames, "fps": t.fps,
+             "duration": round(t.duration, 3)}
+            for t in takes.values()
+        ]
+
+    @app.get("/api/samples/{sample_id}/motion")
+    def sample_motion(sample_id: str) -> dict[str, Any]:
+        take = takes.get(sample_id)
+        if take is None:
+            raise HTTPException(404, f"no sample {sample_id!r}")
+        return cache.get(take)
+
+    @app.post("/api/import/bvh")
+    async def import_bvh(file: UploadFile) -> dict[str, Any]:
+        """Retarget an uploaded BVH (canonical, Mixamo, BEAT, MOCCA or Bandai rig)."""
+        data = await file.read(MAX_BVH_BYTES + 1)
+        if len(data) > MAX_BVH_BYTES:
+            raise HTTPException(413, f"BVH files are limited to {MAX_BVH_BYTES // (1024 * 1024)} MB")
+        if not data.strip():
+            raise HTTPException(400, "the file is empty")
+        name = Path(file.filename or "upload").stem[:80]
+        try:
+            motion = import_bvh_text(data.decode("utf-8", errors="replace"), name=name)
+        except BvhError as err:
+            raise HTTPException(422, f"not a readable BVH file: {err}") from None
+        except ValueError as err:
+            raise HTTPException(422, str(err)) from None
+        if motion.num_frames == 0:
+            raise HTTPException(422, "the BVH file has no frames")
+        return motion_to_json(motion)
+
+    if (settings.frontend_dist / "index.html").is_file():
+        app.mount("/", StaticFiles(directory=settings.frontend_dist, html=True), name="frontend")
+    else:
+        @app.get("/", response_class=HTMLResponse)
+        def no_frontend() -> str:
+            return "<p>The frontend is not built: run <code>make run</code> (it builds it).</p>"
+
+    return app

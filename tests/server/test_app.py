@@ -1,0 +1,62 @@
+import json
+
+import pytest
+from fastapi.testclient import TestClient
+
+from gesticulate.formats.bvh import format_bvh
+from gesticulate.paths import SHARED_DIR
+from gesticulate.server.app import Settings, create_app
+from tests.conftest import smooth_motion
+
+
+@pytest.fixture(scope="module")
+def client(data_root, tmp_path_factory):
+    dist = tmp_path_factory.mktemp("dist")
+    (dist / "index.html").write_text("<!doctype html><title>Gesticulate</title>")
+    return TestClient(create_app(Settings(data_root=data_root, frontend_dist=dist)))
+
+
+def test_health(client):
+    assert client.get("/api/health").json()["status"] == "ok"
+
+
+def test_samples_and_their_motion_follow_the_schema(client):
+    jsonschema = pytest.importorskip("jsonschema")
+    samples = client.get("/api/samples").json()
+    assert len(samples) == 385
+    first = samples[0]
+    assert {"id", "source", "name", "style", "frames", "fps", "duration"} <= set(first)
+    doc = client.get(f"/api/samples/{first['id']}/motion").json()
+    jsonschema.validate(doc, json.loads((SHARED_DIR / "motion.schema.json").read_text()))
+    assert len(doc["frames"]) == first["frames"]
+    assert doc["fps"] == 30
+
+
+def test_unknown_sample_is_404(client):
+    assert client.get("/api/samples/nope/motion").status_code == 404
+    assert client.get("/api/samples/..%2F..%2Fetc%2Fpasswd/motion").status_code == 404
+
+
+def test_import_bvh_upload(client, skeleton):
+    text = format_bvh(smooth_motion(skeleton, frames=8))
+    r = client.post("/api/import/bvh", files={"file": ("take.bvh", text, "application/octet-stream")})
+    assert r.status_code == 200
+    assert len(r.json()["frames"]) == 8
+
+
+@pytest.mark.parametrize(
+    ("payload", "status"),
+    [
+        (b"", 400),
+        (b"hello, not a bvh", 422),
+        (b"HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\n}\nMOTION\nFrames: 0\nFrame Time: 0.1\n", 422),
+    ],
+)
+def test_bad_uploads_get_a_clear_message(client, payload, status):
+    r = client.post("/api/import/bvh", files={"file": ("x.bvh", payload, "application/octet-stream")})
+    assert r.status_code == status
+    assert isinstance(r.json()["detail"], str) and "Traceback" not in r.text
+
+
+def test_frontend_is_served(client):
+    assert "Gesticulate" in client.get("/").text
