@@ -83,9 +83,9 @@ def draw_side_by_side(takes: list[Take], out: Path, frames_per_take: int = 4) ->
                     if par >= 0 and not hidden:
                         ax.plot([p[par, 0], p[j, 0]], [p[par, 1], p[j, 1]], color=colour, lw=width)
             ax.set_title(f"{take.name} {take.style}  f{f}", fontsize=8)
-            ax.set_aspect("equal")
-            ax.set_xlim(-55, 130)
-            ax.set_ylim(-5, 190)
+            ax.set_aspect("equal", adjustable="box")
+            ax.set_xlim(-75, 145)
+            ax.set_ylim(-15, 200)
             ax.axis("off")
     fig.suptitle("source rig (grey, left) and canonical skeleton (blue, right), front view", fontsize=10)
     fig.tight_layout()
