@@ -135,6 +135,9 @@ test("imports a BVH by file input and by drag and drop", async ({ page }) => {
     await expect.poll(async () => (await state(page)).time, { timeout: 10_000 }).toBeGreaterThan(0);
   }
   await expect(page.locator("#now-playing")).toContainText("canonical.bvh");
+  // Retargeted and grounded: hips at standing height, feet near the floor.
+  expect((await joint(page, "Hips"))[1]).toBeGreaterThan(50);
+  expect((await joint(page, "LeftFoot"))[1]).toBeLessThan(30);
 
   // Drop the same file on the page, under another name.
   await page.evaluate((text) => {

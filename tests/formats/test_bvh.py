@@ -39,7 +39,8 @@ def test_round_trip_is_exact(tmp_path, skeleton):
     write_bvh(path, m)
     back = read_bvh(path).to_motion()
     assert back.skeleton.names == skeleton.names
-    np.testing.assert_allclose(back.skeleton.offsets, skeleton.offsets, atol=1e-6)
+    np.testing.assert_allclose(back.skeleton.offsets[1:], skeleton.offsets[1:], atol=1e-6)
+    np.testing.assert_allclose(back.skeleton.offsets[0], 0.0)
     np.testing.assert_allclose(back.root_positions, m.root_positions, atol=1e-4)
     np.testing.assert_allclose(quat_to_matrix(back.rotations), quat_to_matrix(m.rotations), atol=1e-4)
     np.testing.assert_allclose(back.positions(), m.positions(), atol=1e-3)

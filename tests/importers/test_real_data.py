@@ -52,3 +52,23 @@ def test_beat2_take_keeps_its_length_and_moves_its_fingers(data_root):
     step = quat_angle(quat_multiply(quat_conjugate(motion.rotations[:-1, j]), motion.rotations[1:, j]))
     assert np.degrees(step.sum()) > 90, "finger joints carry the capture's motion"
     assert np.all(np.isfinite(motion.rotations))
+
+
+@pytest.mark.parametrize("take_id", ["bandai-dataset-1_bow_normal_001", "bandai-dataset-2_wave-right-hand_normal_001",
+                                     "beat2-2_scott_0_1_1"])
+def test_head_and_hands_are_oriented_like_a_person(data_root, take_id):
+    from gesticulate.motion.kinematics import forward_kinematics
+    from gesticulate.motion.rotations import quat_rotate
+
+    motion, _, _ = retarget_take(_take(data_root, take_id))
+    sk = motion.skeleton
+    _, glob = forward_kinematics(sk, motion.rotations[:1], motion.root_positions[:1])
+    head = glob[0, sk.index("Head")]
+    assert quat_rotate(head, np.array([0.0, 1.0, 0.0]))[1] > 0.8, "head upright at the start"
+    assert quat_rotate(head, np.array([0.0, 0.0, 1.0]))[2] > 0.7, "face forward at the start"
+    # Bandai takes start calm, arms down; the BEAT2 speaker starts with a hand raised.
+    sides = (("Left", 1.0), ("Right", -1.0)) if take_id.startswith("bandai") else (("Left", 1.0),)
+    for side, out in sides:
+        hand = glob[0, sk.index(f"{side}Hand")]
+        # Arms hang at the sides: the back of the hand (rest +Y) faces outwards, not forwards.
+        assert out * quat_rotate(hand, np.array([0.0, 1.0, 0.0]))[0] > 0.3, f"{side} palm faces the body"

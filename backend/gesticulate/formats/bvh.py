@@ -2,7 +2,7 @@
 
 Reader: any channel order, 3 or 6 (or any subset of) channels per joint, ``End Site``
 blocks, CRLF or LF line ends, tabs or spaces. Position channels give the joint's
-translation directly (they replace its OFFSET, as three.js and Blender read them).
+translation directly (they replace its OFFSET, which is how Bandai's files are written).
 """
 
 from __future__ import annotations
@@ -235,7 +235,11 @@ def format_bvh(motion: Motion, rotation_order: str = "ZXY", precision: int = 6) 
         kind = "ROOT" if sk.parents[joint] < 0 else "JOINT"
         lines.append(f"{pad}{kind} {sk.names[joint]}")
         lines.append(f"{pad}{{")
-        lines.append(f"{pad}\tOFFSET {fmt(sk.offsets[joint])}")
+        # The root's position channels carry its world position. Its OFFSET is written as
+        # zero because readers disagree on it: three.js adds the channels to it, Blender
+        # and bvhio replace it; with zero all of them place the hips the same.
+        offset = np.zeros(3) if sk.parents[joint] < 0 else sk.offsets[joint]
+        lines.append(f"{pad}\tOFFSET {fmt(offset)}")
         if sk.parents[joint] < 0:
             lines.append(f"{pad}\tCHANNELS 6 Xposition Yposition Zposition {rot_channels}")
         else:

@@ -177,11 +177,7 @@ def calibrate(
             d_t = tgt_rest[child] - tgt_rest[tj]
             d_s = pos[src_of[child]] - pos[sj]
         else:
-            tip_t = target.bone_tip(tj)
-            tip_s = source.bone_tip(sj)
-            d_t = tip_t if tip_t is not None and np.linalg.norm(tip_t) > 1e-6 else UP
-            has_tip = tip_s is not None and np.linalg.norm(tip_s) > 1e-6
-            d_s = quat_rotate(rot[sj], tip_s if has_tip else d_t)
+            d_t, d_s = _leaf_directions(target, source, tj, sj, src_of, tgt_rest, pos, rot)
         if twist_from_body:
             axis_t = UP if abs(d_t[2]) > 0.8 * np.linalg.norm(d_t) else FORWARD
             axis_s = UP if axis_t is UP else forward
@@ -201,6 +197,28 @@ def calibrate(
         scale = _leg_length(target, tgt_rest, list(joint_map)) / _leg_length_source(source, src_of, target, pos)
     fill = quat_identity((target.num_joints,)) if unmapped_local is None else unmapped_local
     return Retargeter(target, source, pairs, corrections, fill, float(scale))
+
+
+def _leaf_directions(
+    target: Skeleton, source: Skeleton, tj: int, sj: int, src_of: dict[int, int], tgt_rest: Array, pos: Array, rot: Array
+) -> tuple[Array, Array]:
+    """Bone directions for a mapped joint with no mapped joint below it (head, hand, toe).
+
+    A source End Site says where the bone points. Without one (or where the source joint
+    has other, unmapped children such as SMPL-X's jaw and eyes), the bone is taken to
+    continue its parent's bone, in the reference pose of both rigs.
+    """
+    tip_s = source.end_sites.get(sj)
+    if not source.children(sj) and tip_s is not None and np.linalg.norm(tip_s) > 1e-6:
+        tip_t = target.bone_tip(tj)
+        if tip_t is not None and np.linalg.norm(tip_t) > 1e-6:
+            return tip_t, quat_rotate(rot[sj], tip_s)
+    a = target.parents[tj]
+    while a >= 0 and a not in src_of:
+        a = target.parents[a]
+    if a < 0:
+        return UP, UP
+    return tgt_rest[tj] - tgt_rest[a], pos[sj] - pos[src_of[a]]
 
 
 def _lateral(target: Skeleton, src_of: dict[int, int], pos: Array) -> Array:
