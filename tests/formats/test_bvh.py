@@ -1,3 +1,4 @@
+import bvhio
 import numpy as np
 import pytest
 
@@ -89,7 +90,6 @@ def test_malformed_files_raise_clear_errors(text, message):
 
 
 def test_independent_parser_sees_the_same_joint_positions(tmp_path, skeleton):
-    bvhio = pytest.importorskip("bvhio")
     m = smooth_motion(skeleton, frames=12, amplitude=1.2, seed=7)
     path = tmp_path / "m.bvh"
     write_bvh(path, m)

@@ -1,5 +1,6 @@
 import json
 
+import jsonschema
 import numpy as np
 import pytest
 
@@ -9,7 +10,6 @@ from tests.conftest import smooth_motion
 
 
 def _check_against_schema(doc: dict) -> None:
-    jsonschema = pytest.importorskip("jsonschema")
     schema = json.loads((SHARED_DIR / "motion.schema.json").read_text())
     jsonschema.validate(doc, schema)
 

@@ -1,5 +1,6 @@
 import json
 
+import jsonschema
 import pytest
 from fastapi.testclient import TestClient
 
@@ -21,7 +22,6 @@ def test_health(client):
 
 
 def test_samples_and_their_motion_follow_the_schema(client):
-    jsonschema = pytest.importorskip("jsonschema")
     samples = client.get("/api/samples").json()
     assert len(samples) == 385
     first = samples[0]
