@@ -70,7 +70,7 @@ def draw_side_by_side(takes: list[Take], out: Path, frames_per_take: int = 4) ->
         motion, pose, rt = retarget_take(take)
         pos_t = motion.positions()
         src_pos = pose.positions.copy()
-        src_root = src_pos[0, rt.pairs_source_of(0)]
+        src_root = src_pos[0, rt.source_of(0)]
         for col, f in enumerate(np.linspace(0, motion.num_frames - 1, frames_per_take).astype(int)):
             ax = axes[row, col]
             s = (src_pos[f] - src_root) * rt.scale

@@ -5,14 +5,11 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-import numpy as np
-
 from gesticulate.formats.bvh import Bvh, read_bvh
 from gesticulate.importers.retarget import Retargeter, SourcePose, calibrate
-from gesticulate.motion.hands import RELAXED, hand_local_rotations
+from gesticulate.motion.hands import relaxed_hands
 from gesticulate.motion.motion import Motion
-from gesticulate.motion.rotations import quat_identity
-from gesticulate.skeleton import Skeleton, canonical_skeleton
+from gesticulate.skeleton import canonical_skeleton
 
 JOINT_MAP = {
     "Hips": "Hips",
@@ -54,14 +51,6 @@ def parse_take_name(stem: str) -> dict[str, str]:
 def source_pose(bvh: Bvh) -> SourcePose:
     pos, rot = bvh.global_transforms()
     return SourcePose(bvh.skeleton, bvh.fps, pos, rot)
-
-
-def relaxed_hands(target: Skeleton) -> np.ndarray:
-    fill = quat_identity((target.num_joints,))
-    for side in ("Left", "Right"):
-        for j, q in hand_local_rotations(target, side, RELAXED).items():
-            fill[j] = q
-    return fill
 
 
 def retargeter_for(bvh: Bvh) -> Retargeter:

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from gesticulate.formats.bvh import Bvh, read_bvh
-from gesticulate.importers.bandai import relaxed_hands
 from gesticulate.importers.retarget import SourcePose, calibrate, snap_to_axes
+from gesticulate.motion.hands import relaxed_hands
 from gesticulate.motion.motion import Motion
 from gesticulate.motion.rotations import matrix_to_quat, quat_identity, quat_multiply, quat_rotate
 from gesticulate.skeleton import Skeleton, canonical_skeleton

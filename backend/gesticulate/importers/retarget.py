@@ -73,12 +73,12 @@ class Retargeter:
                 parent = glob[:, p] if p >= 0 else quat_identity((t,))
                 glob[:, j] = quat_multiply(parent, self.unmapped_local[j])
         local = quat_continuous(local_from_global(self.target, glob), axis=0)
-        root_src = self.pairs_source_of(0)
+        root_src = self.source_of(0)
         root = pose.positions[:, root_src] * self.scale
         motion = ground_and_centre(Motion(self.target, _snap_fps(pose.fps), root, local, {"name": name}))
         return resample(motion, 30.0)
 
-    def pairs_source_of(self, target_joint: int) -> int:
+    def source_of(self, target_joint: int) -> int:
         for t, s in self.pairs:
             if t == target_joint:
                 return s
@@ -194,7 +194,7 @@ def calibrate(
         corrections[k] = c
 
     if scale is None:
-        scale = _leg_length(target, tgt_rest, list(joint_map)) / _leg_length_source(source, src_of, target, pos)
+        scale = _leg_length(target, tgt_rest) / _leg_length_source(src_of, target, pos)
     fill = quat_identity((target.num_joints,)) if unmapped_local is None else unmapped_local
     return Retargeter(target, source, pairs, corrections, fill, float(scale))
 
@@ -231,12 +231,12 @@ def _lateral(target: Skeleton, src_of: dict[int, int], pos: Array) -> Array:
     raise ValueError("the joint map needs a left/right pair of hips, arms or shoulders")
 
 
-def _leg_length(target: Skeleton, rest: Array, mapped: list[str]) -> float:
+def _leg_length(target: Skeleton, rest: Array) -> float:
     a, b, c = (target.index(n) for n in ("LeftUpLeg", "LeftLeg", "LeftFoot"))
     return float(np.linalg.norm(rest[b] - rest[a]) + np.linalg.norm(rest[c] - rest[b]))
 
 
-def _leg_length_source(source: Skeleton, src_of: dict[int, int], target: Skeleton, pos: Array) -> float:
+def _leg_length_source(src_of: dict[int, int], target: Skeleton, pos: Array) -> float:
     a, b, c = (src_of[target.index(n)] for n in ("LeftUpLeg", "LeftLeg", "LeftFoot"))
     return float(np.linalg.norm(pos[b] - pos[a]) + np.linalg.norm(pos[c] - pos[b]))
 

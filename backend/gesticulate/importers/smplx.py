@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from gesticulate.formats.bvh import read_bvh
-from gesticulate.importers.bandai import relaxed_hands
 from gesticulate.importers.retarget import Retargeter, SourcePose, calibrate
+from gesticulate.motion.hands import relaxed_hands
 from gesticulate.motion.kinematics import forward_kinematics
 from gesticulate.motion.motion import Motion
 from gesticulate.motion.rotations import axis_angle_to_quat

@@ -71,6 +71,15 @@ def hand_local_rotations(skeleton: Skeleton, side: str, shape: HandShape) -> dic
     return out
 
 
+def relaxed_hands(skeleton: Skeleton) -> Array:
+    """(J, 4) local rotations: identity everywhere but a relaxed hand on both sides."""
+    out = np.zeros((skeleton.num_joints, 4))
+    out[:, 3] = 1.0
+    for side in ("Left", "Right"):
+        out = apply_hand_shape(out, skeleton, side, RELAXED)
+    return out
+
+
 def apply_hand_shape(rotations: Array, skeleton: Skeleton, side: str, shape: HandShape) -> Array:
     """Return ``rotations`` (…, J, 4) with ``side``'s fingers set to ``shape``."""
     out = np.array(rotations, dtype=np.float64, copy=True)
