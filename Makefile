@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 HOST   ?= 127.0.0.1
 PORT   ?= 8000
 APT_RUN  := python3 python3-venv nodejs npm
-APT_TEST := chromium fonts-dejavu-core
+APT_TEST := chromium fonts-dejavu-core espeak-ng
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 
 .PHONY: run test serve lint pytest frontend-test e2e apt-run apt-test check-node clean bench-import check-retarget
