@@ -42,6 +42,12 @@ def _cmd_convert(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_library(args: argparse.Namespace) -> int:
+    from gesticulate.library import cli_commands
+
+    return cli_commands.run(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gesticulate", description="Speech in, 3D gestures out.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -61,6 +67,25 @@ def build_parser() -> argparse.ArgumentParser:
     convert.add_argument("input")
     convert.add_argument("-o", "--output", required=True, help="out.bvh or out.json")
     convert.set_defaults(func=_cmd_convert)
+
+    library = sub.add_parser("library", help="build, list and show the semantic gesture library")
+    lib_sub = library.add_subparsers(dest="library_command", required=True)
+    lib_build = lib_sub.add_parser("build", help="rebuild models/library from the data folder")
+    lib_build.add_argument("--data", default=str(default_data_root()))
+    lib_build.add_argument("--out", help="library folder (default: models/library)")
+    lib_build.add_argument("--audio", help="speech cache folder (default: build/library-audio)")
+    lib_build.add_argument("--no-speech", action="store_true", help="skip espeak-ng (the manifest then has no speech)")
+    lib_build.add_argument("--sheet", help="contact sheet PNG (default: docs/images/library_contact_sheet.png)")
+    lib_build.add_argument("--no-sheet", action="store_true", help="do not draw the contact sheet (needs matplotlib)")
+    lib_list = lib_sub.add_parser("list", help="table of the units: id, type, source, duration")
+    lib_list.add_argument("--source", help="only units of this source (authored, labanotation, bandai)")
+    lib_list.add_argument("--type", help="only units of this semantic type")
+    lib_show = lib_sub.add_parser("show", help="everything about one unit")
+    lib_show.add_argument("id")
+    for p in (lib_list, lib_show):
+        p.add_argument("--library", help="library folder to read (default: models/library)")
+    library.set_defaults(func=_cmd_library)
+
     return parser
 
 
