@@ -60,3 +60,14 @@ def test_bad_uploads_get_a_clear_message(client, payload, status):
 
 def test_frontend_is_served(client):
     assert "Gesticulate" in client.get("/").text
+
+
+def test_library_lists_units_and_serves_their_motion(client):
+    units = client.get("/api/library").json()
+    assert len(units) >= 400
+    three = next(u for u in units if u["type"] == "FINGERS_THREE")
+    assert len(three["sentences"]) >= 4 and three["description"]
+    doc = client.get(f"/api/library/{three['id']}").json()
+    jsonschema.validate(doc, json.loads((SHARED_DIR / "motion.schema.json").read_text()))
+    assert len(doc["frames"]) == three["frames"]
+    assert client.get("/api/library/NOPE").status_code == 404

@@ -16,7 +16,8 @@ from gesticulate.formats.bvh import BvhError
 from gesticulate.formats.motion_json import motion_to_json
 from gesticulate.importers.catalog import Take, find_takes
 from gesticulate.importers.detect import import_bvh_text
-from gesticulate.paths import FRONTEND_DIST, default_data_root
+from gesticulate.library.store import GestureLibrary, load_library
+from gesticulate.paths import FRONTEND_DIST, MODELS_DIR, default_data_root
 
 MAX_BVH_BYTES = 32 * 1024 * 1024
 
@@ -25,6 +26,7 @@ MAX_BVH_BYTES = 32 * 1024 * 1024
 class Settings:
     data_root: Path = field(default_factory=default_data_root)
     frontend_dist: Path = FRONTEND_DIST
+    library_dir: Path = MODELS_DIR / "library"
     motion_cache_size: int = 32
 
 
@@ -52,6 +54,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app = FastAPI(title="Gesticulate", version=__version__, description="Speech in, 3D gestures out.")
     takes = {t.id: t for t in find_takes(settings.data_root)}
     cache = MotionCache(settings.motion_cache_size)
+    library: GestureLibrary | None = (
+        load_library(settings.library_dir) if (settings.library_dir / "manifest.json").is_file() else None
+    )
 
     @app.get("/api/health")
     def health() -> dict[str, str]:
@@ -72,6 +77,31 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         if take is None:
             raise HTTPException(404, f"no sample {sample_id!r}")
         return cache.get(take)
+
+    @app.get("/api/library")
+    def library_units() -> list[dict[str, Any]]:
+        """Every semantic gesture unit: id, type, description, sentences, keywords, source."""
+        if library is None:
+            return []
+        return [
+            {"id": u.id, "type": u.type, "description": u.description, "sentences": list(u.sentences),
+             "keywords": list(u.keywords), "source": u.source, "licence": u.licence,
+             "duration": round(u.duration, 3), "frames": u.frames, "mirrored": u.mirrored}
+            for u in library.units
+        ]
+
+    @app.get("/api/library/{unit_id}")
+    def library_unit_motion(unit_id: str) -> dict[str, Any]:
+        """One unit's motion as motion JSON (its text in ``meta``)."""
+        if library is None:
+            raise HTTPException(404, "no gesture library is installed (models/library)")
+        try:
+            unit = library.get(unit_id)
+        except KeyError:
+            raise HTTPException(404, f"no gesture unit {unit_id!r}") from None
+        doc = motion_to_json(library.motion(unit.id))
+        doc["meta"].update({"id": unit.id, "description": unit.description, "source": unit.source})
+        return doc
 
     @app.post("/api/import/bvh")
     async def import_bvh(file: UploadFile) -> dict[str, Any]:
