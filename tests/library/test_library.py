@@ -1,15 +1,13 @@
 """The committed library (models/library) meets the issue's numbers."""
 
 import re
-import wave
 from collections import Counter
 
 import numpy as np
 import pytest
 
-from gesticulate.library.cli_commands import DEFAULT_AUDIO
 from gesticulate.library.quality import FLIP_BOUND_DEG, rotation_steps
-from gesticulate.library.speech import VOICES
+from gesticulate.library.speech import VOICES, espeak_available, espeak_version, synthesise
 from gesticulate.library.store import LIBRARY_DIR, LICENCES
 from gesticulate.library.texts import swap_sides
 
@@ -69,11 +67,16 @@ def test_speech_lasts_as_long_as_the_motion(library):
     assert len(voices) >= 3 and set(voices) <= {(v.name, v.pitch) for v in VOICES}
 
 
-def test_audio_cache_matches_the_manifest(library):
-    """Where the build's audio cache is present, its files are the speech the manifest describes."""
-    if not DEFAULT_AUDIO.is_dir():
-        pytest.skip("no audio cache (gesticulate library build writes build/library-audio)")
-    for u in library.units[::97]:
+def test_speech_regenerates_as_the_manifest_says(library, tmp_path):
+    """Speech is rebuilt, not committed: espeak-ng re-speaks a sample of sentences with the
+    manifest's settings, and each lasts what the manifest says and matches its motion."""
+    if not espeak_available():
+        pytest.skip("espeak-ng is not installed")
+    if library.info["speech"]["engine"] != f"espeak-ng {espeak_version()}":
+        pytest.skip("another espeak-ng version speaks at other lengths")
+    voices = {(v.name, v.pitch): v for v in VOICES}
+    for u in library.units[::53]:
         for s in u.speech:
-            with wave.open(str(DEFAULT_AUDIO / f"{u.id}_{s.sentence}.wav"), "rb") as w:
-                assert abs(w.getnframes() / w.getframerate() - s.seconds) < 2e-3
+            seconds = synthesise(u.sentences[s.sentence], voices[(s.voice, s.pitch)], s.rate, s.gap, tmp_path / "s.wav")
+            assert abs(seconds - s.seconds) < 2e-3, (u.id, s)
+            assert abs(seconds - u.duration) <= 0.1 * u.duration, (u.id, s)
