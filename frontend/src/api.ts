@@ -1,4 +1,5 @@
 /** Fetch wrappers for the backend HTTP API (same origin, paths under /api). */
+import { parseLibraryList, type LibraryUnit } from "./library";
 
 export interface SampleInfo {
   readonly id: string;
@@ -80,6 +81,16 @@ export async function fetchSamples(fetchFn: FetchFn = fetch): Promise<SampleInfo
 /** The sample's motion JSON, not yet validated (see motionJson.parseMotion). */
 export async function fetchSampleMotion(id: string, fetchFn: FetchFn = fetch): Promise<unknown> {
   return getJson(`/api/samples/${encodeURIComponent(id)}/motion`, undefined, fetchFn);
+}
+
+/** The gesture library: every semantic gesture unit (see library.ts). */
+export async function fetchLibrary(fetchFn: FetchFn = fetch): Promise<LibraryUnit[]> {
+  return parseLibraryList(await getJson("/api/library", undefined, fetchFn));
+}
+
+/** One library unit's motion JSON, not yet validated (see motionJson.parseMotion). */
+export async function fetchLibraryMotion(id: string, fetchFn: FetchFn = fetch): Promise<unknown> {
+  return getJson(`/api/library/${encodeURIComponent(id)}`, undefined, fetchFn);
 }
 
 /** POST a .bvh file; the backend retargets it to the canonical skeleton and returns motion JSON. */

@@ -1,13 +1,16 @@
-/** UI wiring: sample list, BVH import, playback controls, keyboard, render loop. */
+/** UI wiring: sample list, gesture library, BVH import, playback controls, keyboard, render loop. */
 import "./style.css";
 import * as THREE from "three";
-import { fetchHealth, fetchSampleMotion, fetchSamples, importBvh, type SampleInfo } from "./api";
+import { fetchHealth, fetchLibrary, fetchLibraryMotion, fetchSampleMotion, fetchSamples, importBvh, type SampleInfo } from "./api";
+import { filterUnits, groupByType, type LibraryUnit } from "./library";
+import { enableRowKeys, renderUnitCard, renderUnitList } from "./libraryView";
 import { Mannequin } from "./mannequin";
 import { parseMotion, parseMotionText, type Motion } from "./motionJson";
 import { Player } from "./player";
 import { canonicalSkeleton } from "./skeleton";
 import { filterSamples, formatTime, groupBySource } from "./sampleList";
-import { Stage } from "./stage";
+import { fitBox, isUpperBody, motionBox, type Insets } from "./framing";
+import { Stage, type ViewName } from "./stage";
 import { installTestHook } from "./testHook";
 
 function el<T extends HTMLElement>(id: string): T {
@@ -23,9 +26,19 @@ const ui = {
   filter: el<HTMLInputElement>("sample-filter"),
   count: el<HTMLSpanElement>("sample-count"),
   list: el<HTMLElement>("sample-list"),
+  showSamples: el<HTMLButtonElement>("show-samples"),
+  showLibrary: el<HTMLButtonElement>("show-library"),
+  samplesView: el<HTMLElement>("samples-view"),
+  libraryView: el<HTMLElement>("library-view"),
+  libraryFilter: el<HTMLInputElement>("library-filter"),
+  libraryCount: el<HTMLSpanElement>("library-count"),
+  libraryList: el<HTMLElement>("library-list"),
+  card: el<HTMLElement>("unit-card"),
+  cardClose: el<HTMLButtonElement>("unit-card-close"),
   viewport: el<HTMLDivElement>("viewport"),
   nowPlaying: el<HTMLDivElement>("now-playing"),
   message: el<HTMLDivElement>("message"),
+  controls: el<HTMLDivElement>("controls"),
   play: el<HTMLButtonElement>("play"),
   seek: el<HTMLInputElement>("seek"),
   time: el<HTMLOutputElement>("time"),
@@ -40,11 +53,42 @@ const mannequin = new Mannequin(canonicalSkeleton);
 stage.scene.add(mannequin.object);
 const player = new Player(mannequin);
 
+const rootPos = new THREE.Vector3();
 let samples: SampleInfo[] = [];
 let currentId: string | null = null;
 let currentTitle = "Rest pose";
+/** The camera framing that suits what is playing ("gesture" for library units). */
+let currentFraming: ViewName = "body";
+/** For "gesture" framing: the box the upper body sweeps over the clip (x/z relative to the root). */
+let currentBox: THREE.Box3 | null = null;
 /** Bumped on every load so a slow response can't replace a newer choice. */
 let loadToken = 0;
+
+// ---- camera framing ------------------------------------------------------------------
+
+/** Stage pixels under the overlays: title (or card) on top, controls below, card on the right. */
+function stageInsets(): Insets {
+  const v = ui.viewport.getBoundingClientRect();
+  const bottom = Math.max(0, v.bottom - ui.controls.getBoundingClientRect().top);
+  if (ui.card.hidden) return { top: Math.max(0, ui.nowPlaying.getBoundingClientRect().bottom - v.top), right: 0, bottom, left: 0 };
+  const c = ui.card.getBoundingClientRect();
+  // A side card (wide stage) takes a column; a full-width one (phone) takes the top.
+  return c.width < v.width * 0.6 ? { top: 0, right: Math.max(0, v.right - c.left), bottom, left: 0 } : { top: Math.max(0, c.bottom - v.top), right: 0, bottom, left: 0 };
+}
+
+/** Put the camera where it shows what plays: the fitted gesture box, or a preset. */
+function frameCurrent(): void {
+  const root = mannequin.rootWorldPosition(rootPos);
+  if (currentFraming !== "gesture" || !currentBox) return stage.frame(currentFraming, root);
+  const box = currentBox.clone().translate(new THREE.Vector3(root.x, 0, root.z));
+  const fit = fitBox(box, { fov: stage.camera.fov, ...stage.size, direction: stage.viewDirection("gesture"), insets: stageInsets(), minDistance: 150 });
+  stage.place(fit, root);
+}
+
+// A stage that changes size (window, phone rotation) re-frames, unless the user placed the camera.
+stage.onResize = () => {
+  if (!stage.userMoved) frameCurrent();
+};
 
 // ---- messages -------------------------------------------------------------------------
 
@@ -63,8 +107,10 @@ function errorText(e: unknown): string {
 
 // ---- loading motions ------------------------------------------------------------------
 
-function setMotion(motion: Motion, id: string, title: string): void {
+function setMotion(motion: Motion, id: string, title: string, framing: ViewName = "body"): void {
   currentId = id;
+  currentFraming = framing;
+  currentBox = framing === "gesture" ? motionBox(motion, mannequin, isUpperBody) : null;
   currentTitle = `${title} · ${motion.numFrames} frames @ ${motion.fps} fps`;
   player.speed = Number(ui.speed.value);
   player.loop = ui.loop.checked;
@@ -73,7 +119,11 @@ function setMotion(motion: Motion, id: string, title: string): void {
   ui.seek.step = String(1 / motion.fps / 4);
   ui.seek.disabled = ui.play.disabled = false;
   ui.nowPlaying.textContent = currentTitle;
+  if (!id.startsWith("library:")) hideCard();
+  // Re-frame for what plays now, unless the user has placed the camera.
+  if (!stage.userMoved) frameCurrent();
   markActive();
+  markActiveUnit();
 }
 
 async function loadSample(sample: SampleInfo): Promise<void> {
@@ -157,13 +207,17 @@ function renderList(): void {
   markActive();
 }
 
-function markActive(): void {
-  for (const b of ui.list.querySelectorAll<HTMLButtonElement>("button.sample")) {
-    const active = b.dataset.id === currentId;
+function markCurrent(buttons: Iterable<HTMLButtonElement>, id: string | null): void {
+  for (const b of buttons) {
+    const active = b.dataset.id === id;
     b.classList.toggle("active", active);
     if (active) b.setAttribute("aria-current", "true");
     else b.removeAttribute("aria-current");
   }
+}
+
+function markActive(): void {
+  markCurrent(ui.list.querySelectorAll<HTMLButtonElement>("button.sample"), currentId);
 }
 
 ui.list.addEventListener("click", (ev) => {
@@ -172,6 +226,128 @@ ui.list.addEventListener("click", (ev) => {
   if (sample) void loadSample(sample);
 });
 ui.filter.addEventListener("input", renderList);
+enableRowKeys(ui.filter, ui.list, "button.sample");
+
+// ---- gesture library ------------------------------------------------------------------
+
+let units: LibraryUnit[] = [];
+let unitsRequest: Promise<void> | null = null;
+/** Types the user opened while not filtering (groups start closed: 86 types, 784 units). */
+const openTypes = new Set<string>();
+const unitKey = (id: string) => `library:${id}`;
+
+function activeUnitId(): string | null {
+  return currentId?.startsWith("library:") ? currentId.slice("library:".length) : null;
+}
+
+function renderLibrary(): void {
+  const query = ui.libraryFilter.value.trim();
+  const shown = filterUnits(units, query);
+  ui.libraryCount.textContent = shown.length === units.length ? `${units.length}` : `${shown.length} / ${units.length}`;
+  const active = units.find((u) => u.id === activeUnitId());
+  const open = new Set(openTypes);
+  if (active) open.add(active.type);
+  renderUnitList(ui.libraryList, groupByType(shown), {
+    openAll: query !== "",
+    openTypes: open,
+    emptyText: units.length === 0 ? "No gesture units on the server." : "No gesture matches.",
+  });
+  markActiveUnit();
+}
+
+/** Scroll the list (only the list, not the page) to the playing unit. */
+function scrollToActiveUnit(): void {
+  const row = ui.libraryList.querySelector<HTMLElement>(".unit.active");
+  if (!row) return;
+  const list = ui.libraryList.getBoundingClientRect();
+  const r = row.getBoundingClientRect();
+  const header = 32; // the sticky group title
+  if (r.top < list.top + header || r.bottom > list.bottom) ui.libraryList.scrollTop += r.top - list.top - header - 8;
+}
+
+function markActiveUnit(): void {
+  markCurrent(ui.libraryList.querySelectorAll<HTMLButtonElement>("button.unit"), activeUnitId());
+  const group = ui.libraryList.querySelector(".unit.active")?.closest("details");
+  if (group) group.open = true; // the playing unit is always in view
+}
+
+/** Fetch the unit list once (on first use of the library view). */
+function loadLibraryList(): Promise<void> {
+  unitsRequest ??= fetchLibrary()
+    .then((list) => void (units = list))
+    .catch((e: unknown) => showMessage(`Could not list the gesture library: ${errorText(e)}`))
+    .then(() => {
+      renderLibrary();
+      ui.libraryList.dataset.loaded = "true";
+    });
+  return unitsRequest;
+}
+
+function hideCard(): void {
+  if (ui.card.hidden) return;
+  ui.card.hidden = true;
+  ui.card.closest(".stage")?.classList.remove("has-card");
+  if (currentFraming === "gesture" && !stage.userMoved) frameCurrent(); // the card's room is free again
+}
+
+async function loadUnit(unit: LibraryUnit): Promise<void> {
+  const token = ++loadToken;
+  ui.nowPlaying.textContent = `Loading ${unit.id}…`;
+  try {
+    const motion = parseMotion(await fetchLibraryMotion(unit.id), canonicalSkeleton);
+    if (token !== loadToken) return;
+    renderUnitCard(ui.card, unit);
+    ui.card.closest(".stage")?.classList.add("has-card");
+    setMotion(motion, unitKey(unit.id), `library / ${unit.id}`, "gesture");
+    history.replaceState(null, "", `#library=${encodeURIComponent(unit.id)}`);
+  } catch (e) {
+    if (token !== loadToken) return;
+    ui.nowPlaying.textContent = currentTitle;
+    showMessage(`Could not load ${unit.id}: ${errorText(e)}`);
+  }
+}
+
+ui.libraryList.addEventListener("click", (ev) => {
+  const button = (ev.target as HTMLElement).closest<HTMLButtonElement>("button.unit");
+  const unit = button && units.find((u) => u.id === button.dataset.id);
+  if (unit) void loadUnit(unit);
+});
+// Remember which groups the user opened; while filtering every group is open anyway.
+ui.libraryList.addEventListener(
+  "toggle",
+  (ev) => {
+    const d = ev.target;
+    if (!(d instanceof HTMLDetailsElement) || !d.dataset.type || ui.libraryFilter.value.trim()) return;
+    if (d.open) openTypes.add(d.dataset.type);
+    else openTypes.delete(d.dataset.type);
+  },
+  true,
+);
+ui.libraryFilter.addEventListener("input", renderLibrary);
+enableRowKeys(ui.libraryFilter, ui.libraryList, "button.unit");
+ui.cardClose.addEventListener("click", hideCard);
+
+// ---- Samples | Library switch ---------------------------------------------------------
+
+type ListView = "samples" | "library";
+
+function showView(view: ListView, updateUrl = true): void {
+  const library = view === "library";
+  ui.samplesView.hidden = library;
+  ui.libraryView.hidden = !library;
+  ui.showSamples.setAttribute("aria-pressed", String(!library));
+  ui.showLibrary.setAttribute("aria-pressed", String(library));
+  document.body.dataset.view = view;
+  if (library) void loadLibraryList();
+  if (updateUrl) {
+    const unit = activeUnitId();
+    const hash = library ? (unit ? `#library=${encodeURIComponent(unit)}` : "#library") : currentId && !currentId.includes(":") ? `#sample=${encodeURIComponent(currentId)}` : "";
+    history.replaceState(null, "", hash || location.pathname);
+  }
+}
+
+ui.showSamples.addEventListener("click", () => showView("samples"));
+ui.showLibrary.addEventListener("click", () => showView("library"));
 
 async function init(): Promise<void> {
   fetchHealth()
@@ -193,9 +369,27 @@ async function init(): Promise<void> {
   loadFromHash();
 }
 
-/** `#sample=<id>` links straight to a sample. */
+/** `#sample=<id>` links straight to a sample, `#library` to the gesture library, `#library=<id>` to a unit. */
 function loadFromHash(): void {
-  const wanted = new URLSearchParams(location.hash.slice(1)).get("sample");
+  const params = new URLSearchParams(location.hash.slice(1));
+  const unitId = params.get("library");
+  if (unitId !== null) {
+    showView("library", false);
+    if (!unitId || unitKey(unitId) === currentId) return;
+    void loadLibraryList().then(() => {
+      const unit = units.find((u) => u.id === unitId);
+      if (!unit) return showMessage(`No gesture unit ${unitId}`);
+      // A link to a unit the filter hides clears the filter.
+      if (!filterUnits([unit], ui.libraryFilter.value).length) {
+        ui.libraryFilter.value = "";
+        renderLibrary();
+      }
+      void loadUnit(unit).then(scrollToActiveUnit);
+    });
+    return;
+  }
+  const wanted = params.get("sample");
+  if (wanted !== null) showView("samples", false);
   const sample = wanted && wanted !== currentId ? samples.find((s) => s.id === wanted) : undefined;
   if (sample) void loadSample(sample);
 }
@@ -266,12 +460,15 @@ window.addEventListener("keydown", (ev) => {
   } else if (ev.key === "ArrowRight" || ev.key === "ArrowLeft") {
     ev.preventDefault();
     player.step((ev.key === "ArrowRight" ? 1 : -1) * (ev.shiftKey ? 10 : 1));
+  } else if (ev.key === "f" || ev.key === "F") {
+    frameCurrent();
+  } else if (ev.key === "Escape" && !ui.card.hidden) {
+    hideCard();
   }
 });
 
 // ---- render loop ----------------------------------------------------------------------
 
-const rootPos = new THREE.Vector3();
 let last = performance.now();
 stage.renderer.setAnimationLoop((now: number) => {
   // Clamp the step so a hidden tab doesn't jump ahead on its return.

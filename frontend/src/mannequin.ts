@@ -188,12 +188,22 @@ export class Mannequin {
     this.object.updateMatrixWorld(true);
   }
 
-  /** World position (cm) of a joint, or null for an unknown name. */
+  /**
+   * World position (cm) of a joint, or null for an unknown name. `"<joint>:end"` is the
+   * joint's end site (e.g. `"RightHandIndex3:end"`, the index fingertip), null where it has none.
+   */
   jointWorldPosition(name: string): [number, number, number] | null {
-    const i = this.def.index.get(name);
+    const tip = name.endsWith(":end");
+    const i = this.def.index.get(tip ? name.slice(0, -4) : name);
     const bone = i === undefined ? undefined : this.bones[i];
-    if (!bone) return null;
-    bone.getWorldPosition(this.scratch);
+    if (!bone || i === undefined) return null;
+    if (tip) {
+      const site = this.def.joints[i]?.endSite;
+      if (!site) return null;
+      bone.localToWorld(this.scratch.set(...site));
+    } else {
+      bone.getWorldPosition(this.scratch);
+    }
     return [this.scratch.x, this.scratch.y, this.scratch.z];
   }
 

@@ -2,6 +2,15 @@
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 
+/** Camera framings: where it looks (height above the floor) and from where, relative to the body. */
+export const VIEWS = {
+  /** The whole body, from a little to the character's left. */
+  body: { lookY: 92, offset: [130, 48, 400] },
+  /** Chest up, nearly frontal and closer, so hands and fingers read (framing.fitBox uses its direction). */
+  gesture: { lookY: 128, offset: [55, 12, 190] },
+} as const;
+export type ViewName = keyof typeof VIEWS;
+
 export class Stage {
   readonly scene = new THREE.Scene();
   readonly camera = new THREE.PerspectiveCamera(40, 1, 1, 10000);
@@ -54,17 +63,60 @@ export class Stage {
     grid.position.y = 0.05;
     this.scene.add(grid);
 
-    // The character faces +Z: start in front of it, a little to its left, at chest height.
-    this.camera.position.set(130, 140, 400);
+    // The character faces +Z: start in front of it, a little to its left.
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
-    this.controls.target.set(0, 92, 0);
     this.controls.enableDamping = true;
     this.controls.minDistance = 40;
     this.controls.maxDistance = 2000;
-    this.controls.update();
+    // A drag or wheel that moved the camera counts as the user placing it; a plain click doesn't.
+    const before = { position: new THREE.Vector3(), target: new THREE.Vector3() };
+    this.controls.addEventListener("start", () => {
+      before.position.copy(this.camera.position);
+      before.target.copy(this.controls.target);
+    });
+    this.controls.addEventListener("end", () => {
+      if (before.position.distanceTo(this.camera.position) + before.target.distanceTo(this.controls.target) > 0.01) this.userMoved = true;
+    });
+    this.frame("body");
 
     new ResizeObserver(() => this.resize()).observe(container);
     this.resize();
+  }
+
+  /** True once the user has orbited or zoomed since the last `frame()`. */
+  userMoved = false;
+
+  /** Put the camera at a preset view of the body whose root is at `root` (x/z used). */
+  frame(view: ViewName, root: THREE.Vector3 = new THREE.Vector3()): void {
+    const { lookY, offset } = VIEWS[view];
+    const target = new THREE.Vector3(root.x, lookY, root.z);
+    const position = new THREE.Vector3(root.x + offset[0], lookY + offset[1], root.z + offset[2]);
+    this.place({ target, position }, root);
+  }
+
+  /** Unit vector from the target to the camera of a preset view. */
+  viewDirection(view: ViewName): THREE.Vector3 {
+    return new THREE.Vector3(...VIEWS[view].offset).normalize();
+  }
+
+  /** The stage's size in CSS pixels. */
+  get size(): { width: number; height: number } {
+    return { width: Math.max(1, this.container.clientWidth), height: Math.max(1, this.container.clientHeight) };
+  }
+
+  /** Put the camera at `fit` (see framing.fitBox); `root` is where the body is now. */
+  place(fit: { readonly target: THREE.Vector3; readonly position: THREE.Vector3 }, root: THREE.Vector3): void {
+    this.controls.target.copy(fit.target);
+    this.camera.position.copy(fit.position);
+    // Light and follow reference restart from here, so follow() doesn't jump.
+    const shift = new THREE.Vector3(root.x - this.followed.x, 0, root.z - this.followed.z);
+    if (this.followed.lengthSq() > 0) {
+      this.keyLight.position.add(shift);
+      this.keyLight.target.position.add(shift);
+      this.followed.add(shift);
+    }
+    this.controls.update();
+    this.userMoved = false;
   }
 
   /** Keep the camera (and the key light) on the body as the root moves; x/z only, so it doesn't bob. */
@@ -84,11 +136,15 @@ export class Stage {
     this.renderer.render(this.scene, this.camera);
   }
 
+  /** Called after the stage changed size (e.g. to re-frame the camera). */
+  onResize: (() => void) | null = null;
+
   private resize(): void {
     const w = Math.max(1, this.container.clientWidth);
     const h = Math.max(1, this.container.clientHeight);
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
     this.renderer.setSize(w, h, false);
+    this.onResize?.();
   }
 }

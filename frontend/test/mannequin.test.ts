@@ -73,6 +73,20 @@ describe("Mannequin", () => {
     m.setPose(root, quats);
     const want = fk(rootAt(2), (i) => pose(2, sk.joints[i]?.name ?? ""));
     sk.joints.forEach((j, i) => close(m.jointWorldPosition(j.name), want[i] as V3));
+    // End sites: the index fingertip lies one end-site offset beyond its last joint.
+    const tipJoint = sk.joints[sk.index.get("RightHandIndex3") as number];
+    const site = tipJoint?.endSite as V3;
+    expect(site).toBeTruthy();
+    let q: Quat = [0, 0, 0, 1];
+    for (let j = tipJoint; j; j = sk.joints[j.parent]) {
+      q = qmul(pose(2, j.name), q);
+      if (j.parent < 0) break;
+    }
+    const off = rotate(q, site);
+    const base = want[tipJoint?.index as number] as V3;
+    close(m.jointWorldPosition("RightHandIndex3:end"), [base[0] + off[0], base[1] + off[1], base[2] + off[2]]);
+    expect(m.jointWorldPosition("Hips:end")).toBeNull();
+    expect(m.jointWorldPosition("Nope:end")).toBeNull();
     // and back to rest
     m.restPose();
     close(m.jointWorldPosition("Hips"), [0, 95, 0]);
