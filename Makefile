@@ -6,7 +6,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 HOST   ?= 127.0.0.1
 PORT   ?= 8000
-APT_RUN  := python3 python3-venv nodejs npm
+APT_RUN  := python3 python3-venv nodejs npm wordnet-base
 APT_TEST := chromium fonts-dejavu-core espeak-ng
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 
@@ -37,8 +37,9 @@ $(VENV)/.runtime: pyproject.toml | $(VENV)/bin/python
 	$(PY) -m pip install -q -e .
 	@touch $@
 
+# The tests train, export and compare models, so they need the torch extra too.
 $(VENV)/.dev: pyproject.toml | $(VENV)/bin/python
-	$(PY) -m pip install -q -e ".[dev]"
+	$(PY) -m pip install -q -e ".[dev,train]"
 	@touch $@ $(VENV)/.runtime
 
 node_modules/.installed: package.json package-lock.json frontend/package.json e2e/package.json

@@ -48,6 +48,45 @@ def _cmd_library(args: argparse.Namespace) -> int:
     return cli_commands.run(args)
 
 
+def _cmd_train_generator(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from gesticulate.diffusion.config import GeneratorConfig
+    from gesticulate.training.train import TrainConfig, train
+
+    tc = TrainConfig(data_root="" if args.no_default_data else str(Path(args.data_root)), extra=list(args.data or []),
+                     minutes=args.minutes, max_steps=args.steps, batch=args.batch, seed=args.seed, threads=args.threads)
+    if args.out:
+        tc = replace(tc, out_dir=args.out)
+    if args.checkpoint_dir:
+        tc = replace(tc, checkpoint_dir=args.checkpoint_dir)
+    cfg = GeneratorConfig.load(Path(args.config)) if args.config else GeneratorConfig()
+    result = train(cfg, tc)
+    print(f"trained {result.steps} steps in {result.seconds:.0f} s on {result.world_size} process(es), "
+          f"final Huber loss {result.final_loss:.4f}")
+    return 0
+
+
+def _cmd_eval_generator(args: argparse.Namespace) -> int:
+    from gesticulate.evaluation.generator_metrics import format_report, run_evaluation
+
+    report = run_evaluation(Path(args.data_root), Path(args.model) if args.model else None, steps=args.steps)
+    print(format_report(report))
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+def _cmd_train_eval_nets(args: argparse.Namespace) -> int:
+    from gesticulate.diffusion.representation import Normalizer
+    from gesticulate.diffusion.sampler import DEFAULT_DIR
+    from gesticulate.evaluation.generator_metrics import EVAL_DIR, build_eval_nets
+
+    normalizer = Normalizer.load(Path(args.model or DEFAULT_DIR) / "normalizer.npz")
+    print(build_eval_nets(Path(args.data_root), normalizer, Path(args.out) if args.out else EVAL_DIR))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gesticulate", description="Speech in, 3D gestures out.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -86,6 +125,33 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--library", help="library folder to read (default: models/library)")
     library.set_defaults(func=_cmd_library)
 
+    train_cmd = sub.add_parser("train", help="train a model").add_subparsers(dest="what", required=True)
+    gen = train_cmd.add_parser("generator", help="train the diffusion generator (run under torchrun for DDP)")
+    gen.add_argument("--data-root", default=str(default_data_root()), help="Bandai + the BEAT2 take (default: ../shared/data)")
+    gen.add_argument("--no-default-data", action="store_true", help="train on the --data folders only")
+    gen.add_argument("--data", action="append", metavar="beat:PATH|beat2:PATH", help="also train on a BEAT or BEAT2 folder")
+    gen.add_argument("--minutes", type=float, default=20.0, help="wall-clock training budget")
+    gen.add_argument("--steps", type=int, default=0, help="stop after this many steps instead (0: use --minutes)")
+    gen.add_argument("--batch", type=int, default=16, help="windows per step and process")
+    gen.add_argument("--seed", type=int, default=0)
+    gen.add_argument("--threads", type=int, default=0, help="torch threads per process (0: default)")
+    gen.add_argument("--out", help="model folder for the ONNX export (default: models/generator)")
+    gen.add_argument("--checkpoint-dir", help="torch checkpoint folder (default: build/generator)")
+    gen.add_argument("--config", help="GeneratorConfig JSON (model size, window, dropout; default: the shipped sizes)")
+    gen.set_defaults(func=_cmd_train_generator)
+    nets = train_cmd.add_parser("eval-nets", help="train the FGD motion autoencoder and the style classifier")
+    nets.add_argument("--data-root", default=str(default_data_root()))
+    nets.add_argument("--model", help="generator folder whose normaliser to use (default: models/generator)")
+    nets.add_argument("--out", help="folder for the two networks (default: build/generator-eval)")
+    nets.set_defaults(func=_cmd_train_eval_nets)
+
+    eval_cmd = sub.add_parser("eval", help="evaluate a model").add_subparsers(dest="what", required=True)
+    ev = eval_cmd.add_parser("generator", help="FGD, diversity, beat alignment, energy-speed correlation, style recognition")
+    ev.add_argument("--data-root", default=str(default_data_root()))
+    ev.add_argument("--model", help="generator folder (default: models/generator)")
+    ev.add_argument("--steps", type=int, default=None, help="DDIM steps (default: the model's)")
+    ev.add_argument("--json", help="also write the figures to this JSON file")
+    ev.set_defaults(func=_cmd_eval_generator)
     return parser
 
 
@@ -96,6 +162,10 @@ def main(argv: list[str] | None = None) -> int:
     except (FileNotFoundError, ValueError) as err:
         print(f"gesticulate: {err}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # Output piped into `head` and cut short: not an error.
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":

@@ -1,0 +1,79 @@
+"""Motion <-> the feature vectors the diffusion model works on, and their normalisation.
+
+Per frame: root velocity in the ground plane (x, z; per frame, skeleton units), root height,
+then the 6D rotation (Zhou et al.) of every joint of the canonical skeleton. All 52 joints
+are kept: Bandai's styles live as much in posture and legs (old, tired, giant) as in the
+arms, and BEAT2 brings real finger motion; Bandai's fingers are constant and their tiny
+std is floored so that they cost nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gesticulate.motion.motion import Motion
+from gesticulate.motion.rotations import quat_to_6d, sixd_to_quat
+from gesticulate.skeleton import Skeleton
+
+Array = NDArray[np.float64]
+ROOT_DIMS = 3
+
+
+def feature_dim(skeleton: Skeleton) -> int:
+    return ROOT_DIMS + 6 * skeleton.num_joints
+
+
+def motion_to_features(motion: Motion) -> Array:
+    """(T, 3 + 6 J): root dx, dz, height, then 6D per joint."""
+    root = motion.root_positions
+    vel = np.zeros((motion.num_frames, 2))
+    if motion.num_frames > 1:
+        vel[1:] = root[1:, [0, 2]] - root[:-1, [0, 2]]
+        vel[0] = vel[1]
+    sixd = quat_to_6d(motion.rotations).reshape(motion.num_frames, -1)
+    return np.concatenate([vel, root[:, 1:2], sixd], axis=1)
+
+
+def features_to_motion(
+    features: Array, skeleton: Skeleton, fps: float = 30.0, start_xz: Array | None = None, meta: dict | None = None
+) -> Motion:
+    """Invert ``motion_to_features``; the ground-plane path is integrated from ``start_xz``."""
+    features = np.asarray(features, dtype=np.float64)
+    n = features.shape[0]
+    xz = np.zeros(2) if start_xz is None else np.asarray(start_xz, dtype=np.float64)
+    root = np.zeros((n, 3))
+    # Frame 0's velocity is a copy of frame 1's, so the path starts at start_xz itself.
+    path = xz + np.cumsum(np.concatenate([np.zeros((1, 2)), features[1:, :2]]), axis=0)
+    root[:, [0, 2]] = path
+    root[:, 1] = features[:, 2]
+    quats = sixd_to_quat(features[:, ROOT_DIMS:].reshape(n, skeleton.num_joints, 6))
+    return Motion(skeleton, fps, root, quats, dict(meta or {}))
+
+
+@dataclass
+class Normalizer:
+    mean: Array
+    std: Array
+
+    @classmethod
+    def fit(cls, features: Array, floor: float = 1e-2) -> Normalizer:
+        # The floor keeps constant channels (Bandai's fingers) from exploding when divided.
+        return cls(features.mean(axis=0), np.maximum(features.std(axis=0), floor))
+
+    def encode(self, x: Array) -> Array:
+        return (x - self.mean) / self.std
+
+    def decode(self, z: Array) -> Array:
+        return z * self.std + self.mean
+
+    def save(self, path: Path) -> None:
+        np.savez(path, mean=self.mean.astype(np.float32), std=self.std.astype(np.float32))
+
+    @classmethod
+    def load(cls, path: Path) -> Normalizer:
+        with np.load(path) as data:
+            return cls(data["mean"].astype(np.float64), data["std"].astype(np.float64))

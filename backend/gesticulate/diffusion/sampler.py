@@ -1,0 +1,221 @@
+"""Run-time sampling of the generator: numpy + onnxruntime, never torch.
+
+Runs are tiled by windows of ``cfg.window`` frames; each window after the first starts with
+the last ``cfg.seed_frames`` frames of the one before, given to the model as seed frames and
+held fixed by inpainting, so that windows join without a seam. Style guidance blends the
+styled and unstyled predictions (METHOD.md eq. 23) in one batch of two.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gesticulate.audio.features import FEATURE_DIM, normalize
+from gesticulate.diffusion.config import GeneratorConfig
+from gesticulate.diffusion.representation import Normalizer, features_to_motion, motion_to_features
+from gesticulate.diffusion.scheduler import DDIMScheduler
+from gesticulate.motion.motion import Motion, resample
+from gesticulate.skeleton import canonical_skeleton
+from gesticulate.text.encoder import EMBED_DIM, TextEncoder
+from gesticulate.text.frames import Word, frame_text_features
+
+DEFAULT_DIR = Path(__file__).resolve().parents[3] / "models" / "generator"
+# Manual gamma may go below 0: eq. 23 then extrapolates away from the unstyled prediction
+# (classifier-free guidance with scale 1 - gamma), which strengthens the style; the
+# automatic gamma of eq. 24 stays within [0, 1].
+GAMMA_MIN = -2.0
+Denoise = Callable[[dict[str, np.ndarray]], np.ndarray]
+Array = NDArray[np.float32]
+
+
+def onnx_denoiser(path: Path, threads: int = 2) -> Denoise:
+    import onnxruntime as ort
+
+    opts = ort.SessionOptions()
+    opts.intra_op_num_threads = threads
+    opts.inter_op_num_threads = 1
+    # Spinning worker threads starve each other on a busy machine; sleeping ones cost little here.
+    opts.add_session_config_entry("session.intra_op.allow_spinning", "0")
+    session = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
+
+    def run(inputs: dict[str, np.ndarray]) -> np.ndarray:
+        return session.run(["x0"], inputs)[0]
+
+    return run
+
+
+@dataclass
+class Conditions:
+    """Per-frame conditions of a whole run, already at the model's frame rate."""
+
+    audio: Array | None  # (T, 44) normalised speech features
+    text: Array | None  # (T, 384) word-aligned text features
+    style: Array | None  # (384,) prompt embedding
+    gamma: float = 0.0  # eq. 23: 0 = the styled prediction, 1 = no style, < 0 = amplified style
+
+
+@dataclass
+class Generator:
+    cfg: GeneratorConfig
+    normalizer: Normalizer
+    denoise: Denoise
+    encoder: TextEncoder | None = None
+
+    @classmethod
+    def load(cls, model_dir: Path = DEFAULT_DIR, threads: int = 1, encoder: TextEncoder | None = None) -> Generator:
+        cfg = GeneratorConfig.load(model_dir / "config.json")
+        denoise = onnx_denoiser(model_dir / "denoiser.onnx", threads)
+        return cls(cfg, Normalizer.load(model_dir / "normalizer.npz"), denoise, encoder)
+
+    def _text_encoder(self) -> TextEncoder:
+        if self.encoder is None:
+            from gesticulate.text.encoder import default_encoder
+
+            self.encoder = default_encoder()
+        return self.encoder
+
+    def sample_window(
+        self, known: Array, mask: NDArray[np.bool_], cond: Conditions, start: int, steps: int, rng: np.random.Generator
+    ) -> Array:
+        """One window of normalised features; frames where ``mask`` is set are held to ``known``."""
+        cfg = self.cfg
+        w, s = cfg.window, cfg.seed_frames
+        sched = DDIMScheduler(cfg.train_steps, cfg.schedule)
+        sched.set_timesteps(steps)
+
+        def window(a: Array | None, dim: int) -> Array:
+            out = np.zeros((w, dim), np.float32)
+            if a is not None:
+                part = a[start : start + w]
+                out[: len(part)] = part
+            return out
+
+        styled = cond.style is not None and cond.gamma < 1.0
+        guided = cond.style is not None and cond.gamma != 0.0 and cond.gamma < 1.0
+        batch = 2 if guided else 1
+        keep = np.zeros((batch, 4), np.float32)
+        keep[:, 0] = cond.audio is not None
+        keep[:, 1] = cond.text is not None
+        keep[0, 2] = styled
+        has_seed = bool(mask[:s].all())
+        keep[:, 3] = has_seed
+        style = np.zeros((batch, EMBED_DIM), np.float32)
+        if cond.style is not None:
+            style[:] = cond.style
+        inputs = {
+            "audio": np.repeat(window(cond.audio, FEATURE_DIM)[None], batch, 0),
+            "text": np.repeat(window(cond.text, EMBED_DIM)[None], batch, 0),
+            "seed": np.repeat((known[:s] if has_seed else np.zeros((s, cfg.motion_dim), np.float32))[None], batch, 0),
+            "style": style,
+            "keep": keep,
+        }
+        m = mask[:, None].astype(np.float32)
+        x = rng.standard_normal((w, cfg.motion_dim))
+        for t in sched.timesteps:
+            inputs["x_t"] = np.repeat(x[None].astype(np.float32), batch, 0)
+            inputs["t"] = np.full((batch,), t, dtype=np.int64)
+            pred = self.denoise(inputs).astype(np.float64)
+            x0 = (1.0 - cond.gamma) * pred[0] + cond.gamma * pred[1] if guided else pred[0]
+            x0 = np.where(m > 0.5, known, x0)
+            x = sched.step(x0, int(t), x)
+            x = sched.inpaint(x, known, m, sched.previous(int(t)), rng)
+        return x.astype(np.float32)
+
+    def sample_features(
+        self, cond: Conditions, n_frames: int, seed_features: Array | None, steps: int, rng: np.random.Generator
+    ) -> Array:
+        """(S + n_frames, D) normalised features: the seed frames (if any) then ``n_frames`` new ones."""
+        cfg = self.cfg
+        w, s = cfg.window, cfg.seed_frames
+        out = np.zeros((0, cfg.motion_dim), np.float32) if seed_features is None else seed_features[-s:].astype(np.float32)
+        offset = len(out)  # conditions are indexed from the first new frame
+        while len(out) - offset < n_frames:
+            known = np.zeros((w, cfg.motion_dim), np.float32)
+            mask = np.zeros(w, bool)
+            if len(out) >= s:
+                known[:s], mask[:s] = out[-s:], True
+            start = len(out) - offset - int(mask.sum())
+            cond_start = max(start, 0)
+            shifted = Conditions(
+                None if cond.audio is None else _pad_front(cond.audio, -start),
+                None if cond.text is None else _pad_front(cond.text, -start),
+                cond.style, cond.gamma,
+            ) if start < 0 else cond
+            win = self.sample_window(known, mask, shifted, cond_start, steps, rng)
+            out = np.concatenate([out, win[int(mask.sum()) :]])
+        return out[: offset + n_frames]
+
+    def generate(
+        self, audio_features: NDArray | None = None, words: list[Word] | None = None, style_prompt: str | None = None,
+        seed_frames: Motion | None = None, n_frames: int | None = None, steps: int | None = None,
+        gamma: float | None = None, seed: int = 0,
+    ) -> Motion:
+        """Gestures for speech features (``audio.features.audio_features``), timed words and a style prompt.
+
+        ``gamma`` None sets it automatically from the transcript and the prompt (eq. 24); a manual
+        gamma lies in [GAMMA_MIN, 1]. ``n_frames`` defaults to the audio's length.
+        """
+        cfg = self.cfg
+        words = list(words or [])
+        if n_frames is None:
+            if audio_features is None:
+                raise ValueError("n_frames is needed without audio")
+            n_frames = len(audio_features)
+        audio = None if audio_features is None else _fit(normalize(audio_features), n_frames)
+        text = frame_text_features(words, n_frames, 30.0, self._text_encoder()) if words else None
+        style = None
+        report = None
+        if style_prompt and style_prompt.strip():
+            style = self._text_encoder().embed([style_prompt])[0]
+            if gamma is None:
+                from gesticulate.style.gamma import auto_gamma
+
+                report = auto_gamma(" ".join(w.text for w in words), style_prompt, self._text_encoder())
+                gamma = report.gamma
+        gamma = float(np.clip(gamma if gamma is not None else 0.0, GAMMA_MIN, 1.0))
+        seed_feats = None
+        start_xz = np.zeros(2)
+        if seed_frames is not None:
+            seed_motion = resample(seed_frames, 30.0)
+            raw = motion_to_features(seed_motion)[-cfg.seed_frames :]
+            seed_feats = self.normalizer.encode(raw).astype(np.float32)
+            start_xz = seed_motion.root_positions[-len(raw), [0, 2]]
+        rng = np.random.default_rng(seed)
+        feats = self.sample_features(Conditions(audio, text, style, gamma), n_frames, seed_feats, steps or cfg.sample_steps, rng)
+        raw = self.normalizer.decode(feats.astype(np.float64))
+        meta = {"generator": "diffusion", "style_prompt": style_prompt or "", "gamma": gamma, "steps": steps or cfg.sample_steps,
+                "words": [{"text": w.text, "start": w.start, "end": w.end} for w in words]}
+        if report is not None:
+            meta["inverted_prompt"] = report.inverted_prompt
+        motion = features_to_motion(raw, canonical_skeleton(), 30.0, start_xz, meta)
+        skip = len(feats) - n_frames
+        return motion.slice(skip, len(feats)) if skip else motion
+
+
+def _pad_front(a: Array, n: int) -> Array:
+    return np.concatenate([np.zeros((n, a.shape[1]), a.dtype), a])
+
+
+def _fit(a: Array, n: int) -> Array:
+    if len(a) >= n:
+        return a[:n]
+    return np.concatenate([a, np.zeros((n - len(a), a.shape[1]), a.dtype)])
+
+
+@lru_cache(maxsize=2)
+def default_generator(model_dir: str = str(DEFAULT_DIR)) -> Generator:
+    return Generator.load(Path(model_dir))
+
+
+def generate(
+    audio_features: NDArray | None, words: list[Word] | None, style_prompt: str | None, seed_frames: Motion | None,
+    n_frames: int | None, steps: int | None = None, gamma: float | None = None, seed: int = 0,
+) -> Motion:
+    """The run-time entry point, with the shipped model in ``models/generator``."""
+    return default_generator().generate(audio_features, words, style_prompt, seed_frames, n_frames, steps, gamma, seed)

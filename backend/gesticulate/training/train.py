@@ -1,0 +1,195 @@
+"""The generator's train loop: x0-predicting DDPM with the Huber loss, one process or DDP under torchrun.
+
+``torchrun --nproc-per-node 2 -m gesticulate train generator ...`` runs it data-parallel (gloo on
+CPU, nccl on GPUs); each process draws its own windows, gradients are averaged by DDP.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gesticulate.diffusion.config import GeneratorConfig
+from gesticulate.diffusion.representation import Normalizer
+from gesticulate.diffusion.scheduler import DDIMScheduler
+from gesticulate.training.data import Clip, load_bandai_clips, load_beat2_folder, load_beat_folder, mirrored, split_clip
+
+REPO = Path(__file__).resolve().parents[3]
+DEFAULT_OUT = REPO / "models" / "generator"
+DEFAULT_CHECKPOINT_DIR = REPO / "build" / "generator"
+
+
+@dataclass
+class TrainConfig:
+    data_root: str = ""  # ../shared/data layout: Bandai takes + the BEAT2 take (its first 80 %)
+    extra: list[str] = field(default_factory=list)  # "beat:PATH" or "beat2:PATH", whole folders to train on
+    minutes: float = 20.0
+    max_steps: int = 0  # 0: until the time is up
+    batch: int = 16  # per process
+    lr: float = 5e-4
+    warmup: int = 100
+    ema: float = 0.999
+    p_speech: float = 0.35
+    seed: int = 0
+    threads: int = 0  # torch threads per process; 0 = torch's default
+    out_dir: str = str(DEFAULT_OUT)
+    checkpoint_dir: str = str(DEFAULT_CHECKPOINT_DIR)
+    log_every: int = 50
+
+
+@dataclass
+class TrainResult:
+    steps: int
+    seconds: float
+    world_size: int
+    final_loss: float  # mean Huber loss of the last log interval
+    loss_curve: list[tuple[int, float]]
+    train_frames: int
+    speech_frames: int
+
+
+def collect_clips(tc: TrainConfig) -> tuple[list[Clip], list[Clip]]:
+    """(styled clips, speech clips) for training, the held-out parts excluded."""
+    from gesticulate.text.encoder import default_encoder
+
+    encoder = default_encoder()
+    styled: list[Clip] = []
+    speech: list[Clip] = []
+    if tc.data_root:
+        root = Path(tc.data_root)
+        styled += load_bandai_clips(root, "train", mirrored=True)
+        if (root / "beat2").is_dir():
+            for clip in load_beat2_folder(root / "beat2", encoder):
+                train, _ = split_clip(clip)
+                speech += [train, mirrored(train)]
+    for spec in tc.extra:
+        kind, _, path = spec.partition(":")
+        if kind == "beat":
+            found = load_beat_folder(Path(path), encoder)
+        elif kind == "beat2":
+            found = load_beat2_folder(Path(path), encoder)
+        else:
+            raise ValueError(f"--data {spec!r}: expected beat:PATH or beat2:PATH")
+        if not found:
+            raise ValueError(f"--data {spec!r}: no takes with speech found there")
+        speech += [c for clip in found for c in (clip, mirrored(clip))]
+    return styled, speech
+
+
+def style_embedding_table() -> dict[str, np.ndarray]:
+    from gesticulate.style.prompts import style_prompt_table
+    from gesticulate.text.encoder import default_encoder
+
+    _, emb, rows = style_prompt_table(default_encoder())
+    return {label: emb[idx] for label, idx in rows.items()}
+
+
+def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
+    import torch
+    import torch.distributed as dist
+    import torch.nn.functional as F
+
+    from gesticulate.diffusion.model import Denoiser
+    from gesticulate.training.windows import WindowSampler
+
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    rank = int(os.environ.get("RANK", "0"))
+    if tc.threads:
+        torch.set_num_threads(tc.threads)
+    if world > 1:
+        dist.init_process_group("nccl" if torch.cuda.is_available() else "gloo")
+    device = torch.device(f"cuda:{int(os.environ.get('LOCAL_RANK', '0'))}" if torch.cuda.is_available() else "cpu")
+    torch.manual_seed(tc.seed)  # same initial weights on every rank
+    rng = np.random.default_rng(tc.seed + 1000 * rank)
+
+    styled, speech = collect_clips(tc)
+    all_motion = np.concatenate([c.motion for c in styled + speech])
+    normalizer = Normalizer.fit(all_motion.astype(np.float64))
+    sampler = WindowSampler(styled, speech, cfg, normalizer, style_embedding_table(), tc.p_speech)
+    sched = DDIMScheduler(cfg.train_steps, cfg.schedule)
+    ab = torch.tensor(sched.alphas_cumprod, dtype=torch.float32, device=device)
+
+    model = Denoiser(cfg).to(device)
+    ema = Denoiser(cfg).to(device)
+    ema.load_state_dict(model.state_dict())
+    ema.requires_grad_(False)
+    net = torch.nn.parallel.DistributedDataParallel(model) if world > 1 else model
+    opt = torch.optim.AdamW(model.parameters(), lr=tc.lr, weight_decay=0.01)
+
+    start = time.time()
+    budget = tc.minutes * 60.0
+    step, losses, curve = 0, [], []
+    while True:
+        elapsed = time.time() - start
+        done = (tc.max_steps and step >= tc.max_steps) or (not tc.max_steps and elapsed >= budget)
+        flag = torch.tensor([1.0 if done else 0.0], device=device)
+        if world > 1:
+            dist.all_reduce(flag)  # rank 0's clock may differ: stop together when any rank is done
+        if flag.item() > 0:
+            break
+        progress = step / tc.max_steps if tc.max_steps else elapsed / budget
+        lr = tc.lr * min(1.0, (step + 1) / tc.warmup) * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * min(progress, 1.0))))
+        for group in opt.param_groups:
+            group["lr"] = lr
+        b = sampler.sample(tc.batch, rng)
+        x0, audio, text, seed, style, keep = (
+            torch.from_numpy(a).to(device) for a in (b.x0, b.audio, b.text, b.seed, b.style, b.keep)
+        )
+        t = torch.randint(0, cfg.train_steps, (tc.batch,), device=device)
+        noise = torch.randn_like(x0)
+        a_t = ab[t][:, None, None]
+        x_t = a_t.sqrt() * x0 + (1 - a_t).sqrt() * noise
+        pred = net(x_t, t, audio, text, seed, style, keep)
+        loss = F.huber_loss(pred, x0, delta=cfg.huber_delta)
+        if cfg.velocity_weight > 0:
+            vel = F.huber_loss(pred[:, 1:] - pred[:, :-1], x0[:, 1:] - x0[:, :-1], delta=cfg.huber_delta)
+            loss = loss + cfg.velocity_weight * vel
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
+        opt.step()
+        decay = min(tc.ema, (1 + step) / (10 + step))
+        with torch.no_grad():
+            for pe, pm in zip(ema.parameters(), model.parameters(), strict=True):
+                pe.mul_(decay).add_(pm.detach(), alpha=1 - decay)
+        losses.append(float(loss.item()))
+        step += 1
+        if step % tc.log_every == 0:
+            mean = float(np.mean(losses[-tc.log_every :]))
+            curve.append((step, mean))
+            if rank == 0:
+                print(f"step {step} loss {mean:.4f} lr {lr:.2e} {time.time() - start:.0f}s", flush=True)
+
+    seconds = time.time() - start
+    tail = losses[-tc.log_every :] or [float("nan")]
+    result = TrainResult(step, seconds, world, float(np.mean(tail)), curve,
+                         int(sum(c.frames for c in styled + speech)), int(sum(c.frames for c in speech)))
+    if rank == 0:
+        save(ema, cfg, tc, normalizer, result)
+    if world > 1:
+        dist.barrier()
+        dist.destroy_process_group()
+    return result
+
+
+def save(model: object, cfg: GeneratorConfig, tc: TrainConfig, normalizer: Normalizer, result: TrainResult) -> None:
+    """Checkpoint + config in the checkpoint folder; ONNX + config + normaliser in the model folder."""
+    import torch
+
+    from gesticulate.diffusion.export import export_denoiser
+
+    ckpt_dir, out_dir = Path(tc.checkpoint_dir), Path(tc.out_dir)
+    ckpt_dir.mkdir(parents=True, exist_ok=True)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    torch.save(model.state_dict(), ckpt_dir / "denoiser.pt")
+    for folder in (ckpt_dir, out_dir):
+        cfg.save(folder / "config.json")
+        normalizer.save(folder / "normalizer.npz")
+        (folder / "train.json").write_text(json.dumps({"train": asdict(tc), "result": asdict(result)}, indent=2) + "\n")
+    export_denoiser(model, cfg, out_dir / "denoiser.onnx")

@@ -1,0 +1,95 @@
+"""Random training windows with the classifier-free dropout of each condition."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gesticulate.audio.features import FEATURE_DIM
+from gesticulate.diffusion.config import GeneratorConfig
+from gesticulate.diffusion.representation import Normalizer
+from gesticulate.text.encoder import EMBED_DIM
+from gesticulate.training.data import Clip
+
+
+@dataclass
+class Batch:
+    x0: NDArray[np.float32]  # (B, W, D) normalised motion
+    audio: NDArray[np.float32]  # (B, W, 44)
+    text: NDArray[np.float32]  # (B, W, 384)
+    seed: NDArray[np.float32]  # (B, S, D)
+    style: NDArray[np.float32]  # (B, 384)
+    keep: NDArray[np.float32]  # (B, 4): audio, text, style, seed
+
+
+def _window(a: NDArray, start: int, length: int, pad_edge: bool) -> NDArray:
+    part = a[start : start + length]
+    if len(part) < length:
+        # Short takes: hold the last pose (motion) or silence (speech, text) to fill the window.
+        mode = "edge" if pad_edge else "constant"
+        part = np.pad(part, [(0, length - len(part))] + [(0, 0)] * (a.ndim - 1), mode=mode)
+    return part
+
+
+@dataclass
+class WindowSampler:
+    """Draws windows: a fraction ``p_speech`` from the speech clips, the rest from the styled ones.
+
+    ``style_embeddings`` maps a style label to the embeddings of its paraphrases; one is
+    drawn per window. Speech clips (no style label) are shown as "normal" half of the time
+    so that speech and a style prompt are seen together.
+    """
+
+    styled: list[Clip]
+    speech: list[Clip]
+    cfg: GeneratorConfig
+    normalizer: Normalizer
+    style_embeddings: dict[str, NDArray[np.float32]]
+    p_speech: float = 0.35
+
+    def __post_init__(self) -> None:
+        if not self.styled and not self.speech:
+            raise ValueError("no training clips")
+        lengths = np.array([max(c.frames, 1) for c in self.styled], dtype=np.float64)
+        self._styled_p = lengths / lengths.sum() if len(lengths) else lengths
+        speech_len = np.array([max(c.frames, 1) for c in self.speech], dtype=np.float64)
+        self._speech_p = speech_len / speech_len.sum() if len(speech_len) else speech_len
+
+    def _pick(self, rng: np.random.Generator) -> tuple[Clip, bool]:
+        use_speech = bool(self.speech) and (not self.styled or rng.random() < self.p_speech)
+        if use_speech:
+            clip = self.speech[rng.choice(len(self.speech), p=self._speech_p)]
+        else:
+            clip = self.styled[rng.choice(len(self.styled), p=self._styled_p)]
+        return clip, use_speech
+
+    def sample(self, batch: int, rng: np.random.Generator) -> Batch:
+        cfg = self.cfg
+        w, s = cfg.window, cfg.seed_frames
+        x0 = np.zeros((batch, w, cfg.motion_dim), np.float32)
+        audio = np.zeros((batch, w, FEATURE_DIM), np.float32)
+        text = np.zeros((batch, w, EMBED_DIM), np.float32)
+        style = np.zeros((batch, EMBED_DIM), np.float32)
+        keep = np.zeros((batch, 4), np.float32)
+        for b in range(batch):
+            clip, is_speech = self._pick(rng)
+            start = int(rng.integers(0, max(clip.frames - w, 0) + 1))
+            motion = clip.motion
+            if clip.mirror_motion is not None and rng.random() < 0.5:
+                motion = clip.mirror_motion
+            x0[b] = self.normalizer.encode(_window(motion, start, w, pad_edge=True))
+            if clip.audio is not None:
+                audio[b] = _window(clip.audio, start, w, pad_edge=False)
+                keep[b, 0] = float(rng.random() >= cfg.p_drop_audio)
+            if clip.text is not None:
+                text[b] = _window(clip.text, start, w, pad_edge=False)
+                keep[b, 1] = float(rng.random() >= cfg.p_drop_text)
+            label = clip.style if clip.style is not None else ("normal" if is_speech and rng.random() < 0.5 else None)
+            if label is not None and label in self.style_embeddings:
+                table = self.style_embeddings[label]
+                style[b] = table[rng.integers(len(table))]
+                keep[b, 2] = float(rng.random() >= cfg.p_drop_style)
+            keep[b, 3] = float(rng.random() >= cfg.p_drop_seed)
+        return Batch(x0, audio * keep[:, 0, None, None], text * keep[:, 1, None, None], x0[:, :s].copy(), style, keep)

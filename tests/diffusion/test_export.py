@@ -1,0 +1,82 @@
+"""The ONNX export and the numpy + onnxruntime sampler against the torch model.
+
+Tolerance: the same sampling loop driven by onnxruntime and by torch (fp32) gives joint
+rotations within 1e-4 (quaternion components) and root positions within 1e-3 cm.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from gesticulate.diffusion.export import TorchDenoise, example_inputs, export_denoiser  # noqa: E402
+from gesticulate.diffusion.model import Denoiser  # noqa: E402
+from gesticulate.diffusion.representation import Normalizer  # noqa: E402
+from gesticulate.diffusion.sampler import Conditions, Generator, onnx_denoiser  # noqa: E402
+from gesticulate.text.frames import Word  # noqa: E402
+from tests.diffusion.small import small_config  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory: pytest.TempPathFactory):
+    cfg = small_config()
+    torch.manual_seed(0)
+    model = Denoiser(cfg).eval()
+    folder = tmp_path_factory.mktemp("gen")
+    export_denoiser(model, cfg, folder / "denoiser.onnx")
+    rng = np.random.default_rng(0)
+    normalizer = Normalizer(rng.standard_normal(cfg.motion_dim) * 0.1, np.full(cfg.motion_dim, 0.2))
+    return cfg, model, folder, normalizer
+
+
+def test_onnx_matches_torch_on_one_call(exported) -> None:
+    cfg, model, folder, _ = exported
+    inputs = example_inputs(cfg, batch=3)
+    np.testing.assert_allclose(onnx_denoiser(folder / "denoiser.onnx")(inputs), TorchDenoise(model)(inputs), atol=1e-4)
+
+
+@pytest.mark.parametrize("gamma", [0.3, -1.0])
+def test_runtime_sampler_matches_torch_sampler(exported, gamma: float) -> None:
+    cfg, model, folder, normalizer = exported
+    from gesticulate.text.encoder import default_encoder
+
+    enc = default_encoder()
+    rng = np.random.default_rng(1)
+    audio = rng.standard_normal((95, 44)).astype(np.float32)
+    words = [Word("hello", 0.2, 0.6), Word("there", 0.7, 1.1)]
+    runs = []
+    for denoise in (onnx_denoiser(folder / "denoiser.onnx"), TorchDenoise(model)):
+        gen = Generator(cfg, normalizer, denoise, enc)
+        runs.append(gen.generate(audio, words, "excited", None, 95, steps=4, gamma=gamma, seed=7))
+    a, b = runs
+    assert a.num_frames == b.num_frames == 95 and a.meta["gamma"] == gamma
+    np.testing.assert_allclose(a.rotations, b.rotations, atol=1e-4)
+    np.testing.assert_allclose(a.root_positions, b.root_positions, atol=1e-3)
+
+
+def test_windows_join_through_the_seed_frames(exported) -> None:
+    cfg, _, folder, normalizer = exported
+    gen = Generator(cfg, normalizer, onnx_denoiser(folder / "denoiser.onnx"))
+    rng = np.random.default_rng(0)
+    feats = gen.sample_features(
+        Conditions(None, None, None, 0.0),
+        100, None, 3, rng,
+    )
+    assert feats.shape == (100, cfg.motion_dim)
+    seeded = gen.sample_features(
+        Conditions(None, None, None, 0.0),
+        50, feats[-cfg.seed_frames :], 3, rng,
+    )
+    # The seed comes back unchanged at the front, then 50 new frames.
+    assert seeded.shape == (cfg.seed_frames + 50, cfg.motion_dim)
+    np.testing.assert_allclose(seeded[: cfg.seed_frames], feats[-cfg.seed_frames :], atol=1e-6)
+
+
+def test_export_is_fp32_onnx(exported) -> None:
+    import onnx
+
+    _, _, folder, _ = exported
+    model = onnx.load(str(Path(folder) / "denoiser.onnx"))
+    assert model.graph.input[0].type.tensor_type.elem_type == onnx.TensorProto.FLOAT

@@ -1,0 +1,60 @@
+import numpy as np
+import pytest
+
+from gesticulate.style.wordnet import DEFAULT_ROOT
+
+if not (DEFAULT_ROOT / "index.adj").is_file():
+    pytest.skip("Debian's wordnet-base is not installed", allow_module_level=True)
+
+from gesticulate.style.gamma import OMEGA, auto_gamma, guidance_blend
+from gesticulate.style.prompts import STYLE_PROMPTS, canonical_style, style_prompt_table
+from gesticulate.text.encoder import default_encoder
+
+
+@pytest.fixture(scope="module")
+def enc():
+    return default_encoder()
+
+
+@pytest.mark.parametrize(
+    ("prompt", "conflicting", "agreeing"),
+    [
+        ("energetic", "I am so exhausted, I just want to lie down and sleep.", "Let us go, this is amazing, I cannot wait!"),
+        ("sad", "This is the best day ever, I am so glad.", "I lost my dog and I miss him terribly."),
+        ("tense", "I feel so relaxed and calm today.", "Everything is stressful and I am nervous."),
+        ("happy", "I lost my dog and I miss him terribly.", "This is the best day ever, I am so glad."),
+    ],
+)
+def test_gamma_is_higher_where_prompt_and_transcript_conflict(enc, prompt: str, conflicting: str, agreeing: str) -> None:
+    hi = auto_gamma(conflicting, prompt, enc)
+    lo = auto_gamma(agreeing, prompt, enc)
+    assert hi.gamma > lo.gamma
+    assert 0.0 <= lo.gamma <= hi.gamma <= 1.0
+
+
+def test_gamma_follows_equation_24(enc) -> None:
+    r = auto_gamma("I am so tired.", "energetic", enc)
+    assert r.inverted_prompt == "lethargic"
+    assert r.gamma == pytest.approx(OMEGA * (1 - r.similarity) + (1 - OMEGA) * r.similarity)
+    assert auto_gamma("", "energetic", enc).gamma == pytest.approx(OMEGA)
+
+
+def test_guidance_blend_is_equation_23() -> None:
+    a, b = np.ones(3), np.zeros(3)
+    np.testing.assert_allclose(guidance_blend(a, b, 0.25), 0.75)
+    np.testing.assert_allclose(guidance_blend(a, b, 0.0), a)
+
+
+def test_every_bandai_label_has_prompts_and_paraphrases_land_near_them(enc) -> None:
+    labels = {"normal", "happy", "sad", "angry", "proud", "not-confident", "masculinity", "feminine", "childish", "old",
+              "tired", "active", "musical", "giant", "chimpira", "elderly", "exhausted", "masculine", "youthful"}
+    assert labels <= set(STYLE_PROMPTS)
+    texts, emb, rows = style_prompt_table(enc)
+    assert emb.shape == (len(texts), 384)
+    query = enc.embed(["excited", "tired and sad", "like a confident teacher"])
+    best = [texts[int(np.argmax(emb @ q))] for q in query]
+    owner = {texts[i]: label for label, idx in rows.items() for i in idx}
+    assert canonical_style(owner[best[0]]) == "active"
+    assert canonical_style(owner[best[1]]) in {"tired", "sad"}
+    assert owner[best[2]] == "proud"
+    assert canonical_style("elderly") == "old"

@@ -1,0 +1,47 @@
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from gesticulate.diffusion.sampler import Generator  # noqa: E402
+from gesticulate.training.train import TrainConfig, train  # noqa: E402
+from tests.diffusion.small import small_config  # noqa: E402
+from tests.training.speech_data import write_beat_folder  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_train_loop_saves_a_model_the_runtime_can_sample(tmp_path: Path) -> None:
+    beat = write_beat_folder(tmp_path / "beat")
+    tc = TrainConfig(data_root="", extra=[f"beat:{beat}"], max_steps=4, batch=2, out_dir=str(tmp_path / "model"),
+                     checkpoint_dir=str(tmp_path / "ckpt"), log_every=2, threads=1)
+    result = train(small_config(), tc)
+    assert result.steps == 4 and result.world_size == 1 and np.isfinite(result.final_loss)
+    assert [s for s, _ in result.loss_curve] == [2, 4]
+    for name in ("config.json", "normalizer.npz", "train.json", "denoiser.onnx"):
+        assert (tmp_path / "model" / name).is_file()
+    assert (tmp_path / "ckpt" / "denoiser.pt").is_file() and (tmp_path / "ckpt" / "config.json").is_file()
+    motion = Generator.load(tmp_path / "model").generate(None, None, "happy", None, 45, steps=3, gamma=0.5)
+    assert motion.num_frames == 45 and np.isfinite(motion.rotations).all()
+
+
+def test_ddp_with_two_processes_on_cpu(tmp_path: Path) -> None:
+    beat = write_beat_folder(tmp_path / "beat")
+    cfg_path = tmp_path / "small.json"
+    small_config().save(cfg_path)
+    env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONPATH=f"{REPO / 'backend'}{os.pathsep}{REPO}")
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc-per-node", "2", "-m", "gesticulate",
+           "train", "generator", "--no-default-data", "--data", f"beat:{beat}", "--steps", "3", "--batch", "2",
+           "--threads", "1", "--config", str(cfg_path), "--out", str(tmp_path / "model"),
+           "--checkpoint-dir", str(tmp_path / "ckpt")]
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=240)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "on 2 process(es)" in done.stdout
+    info = json.loads((tmp_path / "model" / "train.json").read_text())
+    assert info["result"]["world_size"] == 2 and info["result"]["steps"] == 3
