@@ -87,6 +87,27 @@ def _cmd_train_eval_nets(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_train_retrieval(args: argparse.Namespace) -> int:
+    from gesticulate.retrieval.config import ABLATIONS
+    from gesticulate.retrieval.pipeline import train_all
+
+    ablations = [] if args.no_ablations else ["full_short", *ABLATIONS]
+    done = train_all(args.minutes, args.steps, args.ablation_minutes, args.ablation_steps, ablations, threads=args.threads,
+                     ablation_width=args.ablation_width)
+    print(json.dumps(done))
+    return 0
+
+
+def _cmd_eval_retrieval(args: argparse.Namespace) -> int:
+    from gesticulate.retrieval.pipeline import eval_all, format_tables
+
+    report = eval_all(asr_items=args.asr)
+    print(format_tables(report))
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gesticulate", description="Speech in, 3D gestures out.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -144,6 +165,16 @@ def build_parser() -> argparse.ArgumentParser:
     nets.add_argument("--model", help="generator folder whose normaliser to use (default: models/generator)")
     nets.add_argument("--out", help="folder for the two networks (default: build/generator-eval)")
     nets.set_defaults(func=_cmd_train_eval_nets)
+    ret = train_cmd.add_parser("retrieval", help="train the speech-to-gesture retrieval encoders and their ablations")
+    ret.add_argument("--minutes", type=float, default=7.0, help="wall-clock budget of the full model (0: skip it)")
+    ret.add_argument("--steps", type=int, default=3000, help="step budget of the full model")
+    ret.add_argument("--ablation-minutes", type=float, default=1.0, help="budget of each ablation model")
+    ret.add_argument("--ablation-steps", type=int, default=400)
+    ret.add_argument("--ablation-width", type=int, default=32, help="channel width of the ablation models (0: as the full model)")
+    ret.add_argument("--no-ablations", action="store_true")
+    # One thread: on a loaded shared CPU two torch threads made a step ~7x slower.
+    ret.add_argument("--threads", type=int, default=1)
+    ret.set_defaults(func=_cmd_train_retrieval)
 
     eval_cmd = sub.add_parser("eval", help="evaluate a model").add_subparsers(dest="what", required=True)
     ev = eval_cmd.add_parser("generator", help="FGD, diversity, beat alignment, energy-speed correlation, style recognition")
@@ -152,6 +183,10 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--steps", type=int, default=None, help="DDIM steps (default: the model's)")
     ev.add_argument("--json", help="also write the figures to this JSON file")
     ev.set_defaults(func=_cmd_eval_generator)
+    evr = eval_cmd.add_parser("retrieval", help="the paper's retrieval tables (1 and 5) on the held-out split")
+    evr.add_argument("--json", help="also write the figures to this JSON file")
+    evr.add_argument("--asr", type=int, default=0, help="first transcribe this many held-out queries with pocketsphinx")
+    evr.set_defaults(func=_cmd_eval_retrieval)
     return parser
 
 

@@ -1,0 +1,96 @@
+"""Export of trained encoders to ONNX and of the library's precomputed embeddings (torch at build time only)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+from gesticulate.paths import MODELS_DIR
+from gesticulate.retrieval.batches import MotionStats
+from gesticulate.retrieval.config import RetrievalConfig
+from gesticulate.retrieval.data import RetrievalData
+from gesticulate.retrieval.train import load_model
+
+OUT_DIR = MODELS_DIR / "retrieval"
+SPEECH_ONNX = "speech_encoder.onnx"
+MOTION_ONNX = "motion_encoder.onnx"
+LIBRARY_NPZ = "library_embeddings.npz"
+LIBRARY_JSON = "library_units.json"
+ANCHOR_HALF = 5  # frames either side of a unit's one-third point kept as its placement anchor
+
+
+class _Speech(nn.Module):
+    def __init__(self, enc: nn.Module) -> None:
+        super().__init__()
+        self.enc = enc
+
+    def forward(self, audio: Tensor, text: Tensor, sentence: Tensor) -> tuple[Tensor, Tensor]:
+        return self.enc(audio, text, sentence, None)
+
+
+class _Motion(nn.Module):
+    """The motion encoder with its input standardisation inside, so raw motion features go in."""
+
+    def __init__(self, enc: nn.Module, stats: MotionStats) -> None:
+        super().__init__()
+        self.enc = enc
+        self.register_buffer("mean", torch.from_numpy(stats.mean))
+        self.register_buffer("std", torch.from_numpy(stats.std))
+        self.project = stats.basis is not None
+        self.register_buffer("basis", torch.from_numpy(stats.basis if stats.basis is not None else np.zeros((1, 1), np.float32)))
+
+    def forward(self, motion: Tensor) -> tuple[Tensor, Tensor]:
+        z = (motion - self.mean) / self.std
+        return self.enc(z @ self.basis if self.project else z, None)
+
+
+def export_onnx(folder: Path, out: Path) -> RetrievalConfig:
+    cfg, model, stats = load_model(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    t = 40
+    m = cfg.model
+    with torch.no_grad():
+        torch.onnx.export(
+            _Speech(model.speech), (torch.zeros(1, t, m.audio_dim), torch.zeros(1, t, m.text_dim), torch.zeros(1, m.text_dim)),
+            str(out / SPEECH_ONNX), input_names=["audio", "text", "sentence"], output_names=["frames", "segment"],
+            dynamic_axes={"audio": {1: "T"}, "text": {1: "T"}, "frames": {1: "T"}}, opset_version=17, dynamo=False,
+        )
+        torch.onnx.export(
+            _Motion(model.motion, stats), (torch.zeros(1, t, m.motion_dim),), str(out / MOTION_ONNX),
+            input_names=["motion"], output_names=["frames", "segment"],
+            dynamic_axes={"motion": {1: "T"}, "frames": {1: "T"}}, opset_version=17, dynamo=False,
+        )
+    cfg.save(out / "config.json")
+    return cfg
+
+
+def library_embeddings(out: Path, data: RetrievalData) -> None:
+    """Segment embeddings of every unit and frame embeddings around its one-third point, float16."""
+    import onnxruntime as ort
+
+    sess = ort.InferenceSession(str(out / MOTION_ONNX), providers=["CPUExecutionProvider"])
+    segs, anchors = [], []
+    for mot in data.motion:
+        frames, seg = sess.run(None, {"motion": mot.astype(np.float32)[None]})
+        c = len(mot) // 3
+        idx = np.clip(np.arange(c - ANCHOR_HALF, c + ANCHOR_HALF + 1), 0, len(mot) - 1)
+        segs.append(seg[0])
+        anchors.append(frames[0, idx])
+    np.savez_compressed(out / LIBRARY_NPZ, segment=np.stack(segs).astype(np.float16), anchor=np.stack(anchors).astype(np.float16))
+    from gesticulate.library import load_library
+
+    lib = load_library()
+    units = [lib.get(uid) for uid in data.unit_ids]
+    if any(u.frames != len(m) for u, m in zip(units, data.motion, strict=True)):
+        raise ValueError("the library changed since the retrieval data were built")
+    doc = [{"id": u.id, "type": u.type, "frames": u.frames, "fps": u.fps, "keywords": list(u.keywords)} for u in units]
+    (out / LIBRARY_JSON).write_text(json.dumps(doc) + "\n")
+
+
+def export(folder: Path, data: RetrievalData, out: Path = OUT_DIR) -> None:
+    export_onnx(folder, out)
+    library_embeddings(out, data)

@@ -1,0 +1,82 @@
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from gesticulate.retrieval.config import LossConfig  # noqa: E402
+from gesticulate.retrieval.losses import (  # noqa: E402
+    ema_update,
+    frame_infonce,
+    frame_logits,
+    frame_masks,
+    segment_infonce,
+    segment_logits,
+    soft_kl,
+    total_loss,
+)
+
+
+def _unit(x):
+    return torch.nn.functional.normalize(x, dim=-1)
+
+
+def test_frame_masks_follow_eq3_windows() -> None:
+    valid = torch.ones(1, 60, dtype=torch.bool)
+    valid[0, 56:] = False
+    pos, cand = frame_masks(valid, 5, 25)
+    assert pos[0, 28].sum() == 11 and cand[0, 28].sum() == 51
+    assert pos[0, 28, 33] and not pos[0, 28, 34] and cand[0, 28, 53] and not cand[0, 28, 54]
+    assert not cand[0, 54, 56]  # padding is never a candidate
+    assert not pos[0, 57].any()
+
+
+def test_frame_infonce_prefers_aligned_frames_over_shifted() -> None:
+    g = torch.Generator().manual_seed(0)
+    m = _unit(torch.randn(2, 80, 16, generator=g))
+    valid = torch.ones(2, 80, dtype=torch.bool)
+    pos, cand = frame_masks(valid, 5, 25)
+    aligned = frame_infonce(frame_logits(m, m, 0.07), pos, cand, valid.float())
+    shifted = frame_infonce(frame_logits(torch.roll(m, 15, dims=1), m, 0.07), pos, cand, valid.float())
+    assert aligned < 0.5 * shifted
+
+
+def test_segment_infonce_is_log_batch_for_uninformative_and_small_for_matched() -> None:
+    b = 8
+    same = _unit(torch.ones(b, 4))
+    assert float(segment_infonce(segment_logits(same, same, 0.07))) == pytest.approx(np.log(b), rel=1e-5)
+    eye = torch.eye(b)
+    assert float(segment_infonce(segment_logits(eye, eye, 0.07))) < 1e-3
+
+
+def test_kl_is_zero_for_identical_teacher_and_positive_otherwise() -> None:
+    s = torch.randn(4, 6)
+    assert float(soft_kl(s, s)) == pytest.approx(0.0, abs=1e-6)
+    assert float(soft_kl(s, torch.randn(4, 6))) > 0.0
+
+
+def test_total_loss_combines_levels_as_eqs_4_to_8() -> None:
+    g = torch.Generator().manual_seed(1)
+    sf, mf = _unit(torch.randn(4, 40, 8, generator=g)), _unit(torch.randn(4, 40, 8, generator=g))
+    ss, ms = _unit(torch.randn(4, 8, generator=g)), _unit(torch.randn(4, 8, generator=g))
+    teacher = tuple(_unit(x + 0.3 * torch.randn(x.shape, generator=g)) for x in (sf, ss, mf, ms))
+    valid = torch.ones(4, 40, dtype=torch.bool)
+    cfg = LossConfig()
+    p = total_loss(cfg, sf, ss, mf, ms, valid, teacher)
+    nce = cfg.lam * p.seg + (1 - cfg.lam) * p.frame
+    seg_mod = cfg.lam1 * p.seg + (1 - cfg.lam1) * p.kl_seg
+    frame_mod = cfg.lam2 * p.frame + (1 - cfg.lam2) * p.kl_frame
+    mod = cfg.lam3 * frame_mod + (1 - cfg.lam3) * seg_mod
+    assert float(p.total) == pytest.approx(float(cfg.lam4 * nce + (1 - cfg.lam4) * mod), rel=1e-6)
+    assert float(p.kl_seg) > 0 and float(p.kl_frame) > 0
+    # Ablations: no distillation leaves eq. 4; no frame level leaves the segment term alone.
+    nd = total_loss(LossConfig(distill=False), sf, ss, mf, ms, valid, teacher)
+    assert float(nd.total) == pytest.approx(float(nce), rel=1e-6)
+    nf = total_loss(LossConfig(frame_level=False, distill=False), sf, ss, mf, ms, valid, teacher)
+    assert float(nf.total) == pytest.approx(float(p.seg), rel=1e-6) and float(nf.frame) == 0.0
+
+
+def test_ema_moves_teacher_towards_student() -> None:
+    s, t = torch.nn.Linear(3, 3), torch.nn.Linear(3, 3)
+    before = float((t.weight - s.weight).detach().abs().sum())
+    ema_update(t, s, 0.9)
+    assert float((t.weight - s.weight).detach().abs().sum()) == pytest.approx(0.9 * before, rel=1e-5)
