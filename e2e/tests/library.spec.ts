@@ -1,29 +1,8 @@
 import { mkdirSync } from "node:fs";
-import { dirname, resolve } from "node:path";
-import { fileURLToPath } from "node:url";
+import { resolve } from "node:path";
 import { expect, test, type Page } from "@playwright/test";
-import type { ViewerState } from "../../frontend/src/testHook";
+import { dist, imagesDir, joint, state, type V3 } from "./hook";
 
-const repoRoot = resolve(dirname(fileURLToPath(import.meta.url)), "../..");
-const imagesDir = resolve(repoRoot, "docs/images");
-
-type V3 = [number, number, number];
-
-async function state(page: Page): Promise<ViewerState> {
-  return page.evaluate(() => {
-    const hook = window.__gesticulate;
-    if (!hook) throw new Error("window.__gesticulate is not installed");
-    return hook.state();
-  });
-}
-
-async function joint(page: Page, name: string): Promise<V3> {
-  const p = await page.evaluate((n) => window.__gesticulate?.jointWorldPosition(n) ?? null, name);
-  if (!p) throw new Error(`no joint ${name}`);
-  return p;
-}
-
-const dist = (a: V3, b: V3) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
 const TIPS = ["RightHandIndex3:end", "LeftHandIndex3:end"] as const;
 
 /** Seek (paused) and read both index fingertips. */

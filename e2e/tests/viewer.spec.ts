@@ -1,33 +1,12 @@
 import { existsSync, mkdirSync, readFileSync } from "node:fs";
-import { dirname, resolve } from "node:path";
-import { fileURLToPath } from "node:url";
+import { resolve } from "node:path";
 import { expect, test, type Page } from "@playwright/test";
-import type { ViewerState } from "../../frontend/src/testHook";
+import { dist, imagesDir, joint, repoRoot, state } from "./hook";
 
-const repoRoot = resolve(dirname(fileURLToPath(import.meta.url)), "../..");
-const imagesDir = resolve(repoRoot, "docs/images");
 /** The canonical BVH that the Python test suite writes (override like the unit test). */
 const bvhFixture = process.env.GESTICULATE_BVH_FIXTURE
   ? resolve(process.env.GESTICULATE_BVH_FIXTURE)
   : resolve(repoRoot, "build/fixtures/canonical.bvh");
-
-type V3 = [number, number, number];
-
-async function state(page: Page): Promise<ViewerState> {
-  return page.evaluate(() => {
-    const hook = window.__gesticulate;
-    if (!hook) throw new Error("window.__gesticulate is not installed");
-    return hook.state();
-  });
-}
-
-async function joint(page: Page, name: string): Promise<V3> {
-  const p = await page.evaluate((n) => window.__gesticulate?.jointWorldPosition(n) ?? null, name);
-  if (!p) throw new Error(`no joint ${name}`);
-  return p;
-}
-
-const dist = (a: V3, b: V3) => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
 
 /** Open the viewer, collecting page errors; resolves once the sample list is in. */
 async function openViewer(page: Page): Promise<string[]> {
