@@ -1,7 +1,7 @@
 /** Shared by the e2e specs: paths and the viewer's test hook (`window.__gesticulate`). */
 import { dirname, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
-import type { Page } from "@playwright/test";
+import { expect, type Page } from "@playwright/test";
 import type { ViewerState } from "../../frontend/src/testHook";
 
 export const repoRoot = resolve(dirname(fileURLToPath(import.meta.url)), "../..");
@@ -24,3 +24,16 @@ export async function joint(page: Page, name: string): Promise<V3> {
 }
 
 export const dist = (a: V3, b: V3): number => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+
+/** Open the viewer, collecting page errors; resolves once the sample list is in. */
+export async function openViewer(page: Page): Promise<string[]> {
+  const errors: string[] = [];
+  page.on("pageerror", (e) => errors.push(`pageerror: ${e.message}`));
+  page.on("console", (m) => {
+    if (m.type() === "error") errors.push(`console: ${m.text()}`);
+  });
+  await page.goto("/");
+  await expect(page.locator("#sample-list")).toHaveAttribute("data-loaded", "true");
+  await expect(page.locator("#server-status")).toHaveAttribute("data-ok", "true");
+  return errors;
+}

@@ -1,7 +1,7 @@
 import { mkdirSync } from "node:fs";
 import { resolve } from "node:path";
 import { expect, test, type Page } from "@playwright/test";
-import { dist, imagesDir, joint, state, type V3 } from "./hook";
+import { dist, imagesDir, joint, openViewer, state, type V3 } from "./hook";
 
 const TIPS = ["RightHandIndex3:end", "LeftHandIndex3:end"] as const;
 
@@ -13,13 +13,7 @@ async function tipsAt(page: Page, t: number): Promise<[V3, V3]> {
 }
 
 test("gesture library: filter, play a FINGERS_THREE unit, fingertips move", async ({ page }) => {
-  const errors: string[] = [];
-  page.on("pageerror", (e) => errors.push(`pageerror: ${e.message}`));
-  page.on("console", (m) => {
-    if (m.type() === "error") errors.push(`console: ${m.text()}`);
-  });
-  await page.goto("/");
-  await expect(page.locator("#sample-list")).toHaveAttribute("data-loaded", "true");
+  const errors = await openViewer(page);
 
   // Samples | Library switch.
   await page.click("#show-library");

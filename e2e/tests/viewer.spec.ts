@@ -1,25 +1,12 @@
 import { existsSync, mkdirSync, readFileSync } from "node:fs";
 import { resolve } from "node:path";
-import { expect, test, type Page } from "@playwright/test";
-import { dist, imagesDir, joint, repoRoot, state } from "./hook";
+import { expect, test } from "@playwright/test";
+import { dist, imagesDir, joint, openViewer, repoRoot, state } from "./hook";
 
 /** The canonical BVH that the Python test suite writes (override like the unit test). */
 const bvhFixture = process.env.GESTICULATE_BVH_FIXTURE
   ? resolve(process.env.GESTICULATE_BVH_FIXTURE)
   : resolve(repoRoot, "build/fixtures/canonical.bvh");
-
-/** Open the viewer, collecting page errors; resolves once the sample list is in. */
-async function openViewer(page: Page): Promise<string[]> {
-  const errors: string[] = [];
-  page.on("pageerror", (e) => errors.push(`pageerror: ${e.message}`));
-  page.on("console", (m) => {
-    if (m.type() === "error") errors.push(`console: ${m.text()}`);
-  });
-  await page.goto("/");
-  await expect(page.locator("#sample-list")).toHaveAttribute("data-loaded", "true");
-  await expect(page.locator("#server-status")).toHaveAttribute("data-ok", "true");
-  return errors;
-}
 
 function bvhFrameCount(text: string): number {
   const m = /Frames:\s*(\d+)/.exec(text);
