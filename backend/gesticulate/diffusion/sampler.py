@@ -143,8 +143,8 @@ class Generator:
             start = len(out) - offset - int(mask.sum())
             cond_start = max(start, 0)
             shifted = Conditions(
-                None if cond.audio is None else _pad_front(cond.audio, -start),
-                None if cond.text is None else _pad_front(cond.text, -start),
+                None if cond.audio is None else pad_front(cond.audio, -start),
+                None if cond.text is None else pad_front(cond.text, -start),
                 cond.style, cond.gamma,
             ) if start < 0 else cond
             win = self.sample_window(known, mask, shifted, cond_start, steps, rng)
@@ -198,7 +198,7 @@ class Generator:
         return motion.slice(skip, len(feats)) if skip else motion
 
 
-def _pad_front(a: Array, n: int) -> Array:
+def pad_front(a: Array, n: int) -> Array:
     return np.concatenate([np.zeros((n, a.shape[1]), a.dtype), a])
 
 

@@ -1,0 +1,221 @@
+"""``G = Model(A, T, S, P)``: speech audio, transcript, style command and seed pose in; gestures out.
+
+One way through: decode -> features and transcript (side by side) -> retrieval -> generation
+around the retrieved units -> seams -> motion exactly as long as the audio. Run time is numpy
+and onnxruntime only.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gesticulate.audio.decode import DEFAULT_SAMPLE_RATE, DecodedAudio, decode_audio
+from gesticulate.audio.features import audio_features, normalize
+from gesticulate.diffusion.representation import features_to_motion, motion_to_features
+from gesticulate.diffusion.sampler import GAMMA_MIN, Conditions, Generator
+from gesticulate.formats.bvh import format_bvh
+from gesticulate.formats.motion_json import motion_to_json
+from gesticulate.library.store import GestureLibrary, load_library
+from gesticulate.motion.motion import Motion, resample
+from gesticulate.paths import MODELS_DIR
+from gesticulate.pipeline.compose import ComposeConfig, compose, place_clips
+from gesticulate.retrieval.inference import Placement, Retriever
+from gesticulate.skeleton import canonical_skeleton
+from gesticulate.style.gamma import auto_gamma
+from gesticulate.text.encoder import TextEncoder
+from gesticulate.text.frames import frame_text_features
+from gesticulate.transcript.align import align
+from gesticulate.transcript.recognize import RecognizerConfig, recognize
+from gesticulate.transcript.words import Word, normalize_word
+
+FPS = 30.0
+STAGES = ("decode", "transcribe", "retrieve", "generate", "blend")
+# Rough share of the run time per stage, so that one progress fraction can cover the whole job.
+STAGE_WEIGHTS = {"decode": 0.03, "transcribe": 0.37, "retrieve": 0.1, "generate": 0.42, "blend": 0.08}
+MAX_STYLE_CHARS = 200  # a style command is a phrase; longer input is cut, not refused
+Progress = Callable[[str, float], None]
+
+
+class SynthesisError(ValueError):
+    """A request the pipeline cannot serve; the message is meant for the user."""
+
+
+@dataclass(frozen=True)
+class SynthesisRequest:
+    style: str = ""
+    transcript: str | None = None  # given: forced alignment instead of recognition
+    gamma: float | None = None  # None: automatic (eq. 24)
+    seed: int = 0
+    seed_pose: Motion | None = None  # default: the training data's mean pose, standing still
+    steps: int | None = None  # DDIM steps; None: the model's default
+
+    def checked(self) -> SynthesisRequest:
+        if self.gamma is not None and not (GAMMA_MIN <= self.gamma <= 1.0 and np.isfinite(self.gamma)):
+            raise SynthesisError(f"gamma must lie in [{GAMMA_MIN:g}, 1], got {self.gamma}")
+        if self.steps is not None and not 1 <= self.steps <= 200:
+            raise SynthesisError(f"steps must lie in 1..200, got {self.steps}")
+        style = " ".join(self.style.split())[:MAX_STYLE_CHARS]
+        transcript = self.transcript if self.transcript and self.transcript.strip() else None
+        return SynthesisRequest(style, transcript, self.gamma, int(self.seed), self.seed_pose, self.steps)
+
+
+@dataclass
+class SynthesisResult:
+    motion: Motion
+    words: list[Word]
+    placements: list[Placement]
+    gamma: float | None  # None when there was no style command
+    inverted_prompt: str
+    timings: dict[str, float]
+    audio: DecodedAudio
+    request: SynthesisRequest
+
+    def document(self) -> dict[str, Any]:
+        """The motion JSON of ``shared/motion.schema.json``."""
+        words = [{"word": w.text, "start": round(w.start, 3), "end": round(w.end, 3)} for w in self.words]
+        segments = [
+            {"unit": p.unit, "type": p.type, "start": round(p.start, 3), "end": round(p.end, 3), "score": round(p.score, 4),
+             "word": p.word_text}
+            for p in self.placements
+        ]
+        return motion_to_json(self.motion, words=words, segments=segments, gamma=self.gamma)
+
+    def bvh(self) -> str:
+        return format_bvh(self.motion)
+
+
+@dataclass
+class Synthesizer:
+    generator: Generator
+    retriever: Retriever
+    library: GestureLibrary
+    encoder: TextEncoder
+    threads: int = 2
+    compose_config: ComposeConfig = field(default_factory=ComposeConfig)
+
+    @classmethod
+    def load(cls, models_dir: Path = MODELS_DIR, threads: int = 2) -> Synthesizer:
+        from gesticulate.text.encoder import default_encoder
+
+        encoder = default_encoder(str(models_dir / "text"))
+        generator = Generator.load(models_dir / "generator", threads=threads, encoder=encoder)
+        retriever = Retriever(models_dir / "retrieval", threads=1)
+        retriever.text = encoder
+        return cls(generator, retriever, load_library(models_dir / "library"), encoder, threads)
+
+    def synthesize_file(
+        self, data: bytes | Path, request: SynthesisRequest, progress: Progress | None = None, max_seconds: float | None = None,
+    ) -> SynthesisResult:
+        t0 = time.perf_counter()
+        _report(progress, "decode", 0.0)
+        audio = decode_audio(data, sample_rate=DEFAULT_SAMPLE_RATE, max_seconds=max_seconds)
+        _report(progress, "decode", 1.0)
+        return self.synthesize(audio, request, progress, {"decode": time.perf_counter() - t0})
+
+    def synthesize(
+        self, audio: DecodedAudio, request: SynthesisRequest, progress: Progress | None = None,
+        timings: dict[str, float] | None = None,
+    ) -> SynthesisResult:
+        if audio.sample_rate != DEFAULT_SAMPLE_RATE:
+            raise SynthesisError(f"expected {DEFAULT_SAMPLE_RATE} Hz audio, got {audio.sample_rate} Hz")
+        req = request.checked()
+        timings = dict(timings or {})
+        n_frames = frames_for(len(audio.samples), audio.sample_rate)
+        clock = time.perf_counter()
+
+        # Recognition runs in worker processes; the features are computed meanwhile in this one.
+        _report(progress, "transcribe", 0.0)
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            words_job = pool.submit(self._transcribe, audio, req.transcript)
+            feats = audio_features(audio.samples, audio.sample_rate, FPS, n_frames)
+            words = words_job.result()
+        timings["transcribe"] = _lap(clock)
+        clock = time.perf_counter()
+        _report(progress, "transcribe", 1.0)
+
+        placements = self.retriever.retrieve_features(words, feats) if words else []
+        timings["retrieve"] = _lap(clock)
+        clock = time.perf_counter()
+        _report(progress, "retrieve", 1.0)
+
+        gamma, inverted = None, ""
+        style = None
+        if req.style:
+            style = self.encoder.embed([req.style])[0]
+            report = auto_gamma(" ".join(w.text for w in words), req.style, self.encoder)
+            inverted = report.inverted_prompt
+            gamma = report.gamma if req.gamma is None else float(req.gamma)
+        text = frame_text_features(words, n_frames, FPS, self.encoder) if words else None
+        cond = Conditions(normalize(feats), text, style, 0.0 if gamma is None else gamma)
+        clips = place_clips(placements, self.library, self.generator, n_frames, self.compose_config.fade, FPS)
+        seed = self._seed_features(req.seed_pose)
+        rng = np.random.default_rng(req.seed)
+        steps = req.steps or self.generator.cfg.sample_steps
+        generated_at: list[float] = []
+
+        def on_generate(f: float) -> None:
+            if f >= 1.0:
+                generated_at.append(time.perf_counter())
+            _report(progress, "generate", f)
+
+        def on_blend(f: float) -> None:
+            _report(progress, "blend", f)
+
+        feats_out = compose(self.generator, cond, n_frames, clips, seed, steps, rng, self.compose_config, on_generate, on_blend)
+        raw = self.generator.normalizer.decode(feats_out.astype(np.float64))
+        start_xz = np.zeros(2) if req.seed_pose is None else resample(req.seed_pose, FPS).root_positions[-1, [0, 2]]
+        meta = {
+            "generator": "diffusion+retrieval", "style_prompt": req.style, "inverted_prompt": inverted, "seed": req.seed,
+            "steps": steps, "transcript": "aligned" if req.transcript else "recognised",
+            "audio_seconds": round(audio.duration, 3),
+        }
+        motion = features_to_motion(raw, canonical_skeleton(), FPS, start_xz, meta)
+        end = generated_at[0] if generated_at else time.perf_counter()
+        timings["generate"] = round(end - clock, 4)
+        timings["blend"] = _lap(end)
+        kept = [c.placement for c in clips]
+        return SynthesisResult(motion, words, kept, gamma, inverted, timings, audio, req)
+
+    def _transcribe(self, audio: DecodedAudio, transcript: str | None) -> list[Word]:
+        if transcript:
+            words = align(audio.samples, audio.sample_rate, transcript)
+        else:
+            words = recognize(audio.samples, audio.sample_rate, RecognizerConfig(workers=self.threads))
+        return [w for w in words if normalize_word(w.text)]
+
+    def _seed_features(self, seed_pose: Motion | None) -> np.ndarray:
+        s = self.generator.cfg.seed_frames
+        norm = self.generator.normalizer
+        if seed_pose is None:
+            # The mean pose of the training motion, held still: a neutral start any take can leave.
+            raw = np.repeat(norm.mean[None], s, axis=0)
+            raw[:, :2] = 0.0
+        else:
+            raw = motion_to_features(resample(seed_pose, FPS))[-s:]
+            if len(raw) < s:
+                raw = np.concatenate([np.repeat(raw[:1], s - len(raw), axis=0), raw])
+        return norm.encode(raw).astype(np.float32)
+
+
+def frames_for(n_samples: int, rate: int, fps: float = FPS) -> int:
+    """Frames that cover the audio: frame i is shown from i / fps, so the last one starts before the audio ends."""
+    return max(1, int(np.ceil(n_samples * fps / rate - 1e-6)))
+
+
+def _lap(clock: float) -> float:
+    return round(time.perf_counter() - clock, 4)
+
+
+def _report(progress: Progress | None, stage: str, fraction: float) -> None:
+    if progress is not None:
+        progress(stage, float(np.clip(fraction, 0.0, 1.0)))
+
+
+__all__ = ["STAGES", "STAGE_WEIGHTS", "SynthesisError", "SynthesisRequest", "SynthesisResult", "Synthesizer"]
