@@ -20,6 +20,43 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_synth(args: argparse.Namespace) -> int:
+    from gesticulate.formats.bvh import write_bvh
+    from gesticulate.importers.detect import import_motion
+    from gesticulate.pipeline import SynthesisRequest, Synthesizer
+    from gesticulate.pipeline.progress import TerminalProgress
+
+    seed_pose = import_motion(args.seed_pose) if args.seed_pose else None
+    request = SynthesisRequest(args.style or "", args.transcript, args.gamma, args.seed, seed_pose, args.steps)
+    synthesizer = Synthesizer.load(threads=args.threads)
+    bar = TerminalProgress()
+    try:
+        result = synthesizer.synthesize_file(Path(args.speech), request, bar, max_seconds=args.max_seconds)
+    finally:
+        bar.close()
+    write_bvh(args.output, result.motion)
+    if args.json:
+        Path(args.json).write_text(json.dumps(result.document()))
+    took = sum(result.timings.values())
+    gamma = "none (no style)" if result.gamma is None else f"{result.gamma:.3f}"
+    print(f"{args.speech}: {result.audio.duration:.2f} s of speech, {len(result.words)} words, "
+          f"{len(result.placements)} retrieved gestures, gamma {gamma} -> {args.output} "
+          f"({result.motion.num_frames} frames) in {took:.1f} s")
+    for p in result.placements:
+        print(f"  {p.start:7.2f}-{p.end:6.2f} s  {p.type:<20} on {p.word_text!r} (score {p.score:.3f})")
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from gesticulate.pipeline.bench import format_bench, run_bench
+
+    report = run_bench(Path(args.speech) if args.speech else None, long_minutes=args.long_minutes, threads=args.threads)
+    print(format_bench(report))
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
 def _cmd_check_retarget(args: argparse.Namespace) -> int:
     from gesticulate.evaluation.retarget_fidelity import run
 
@@ -117,6 +154,27 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--port", type=int, default=8000)
     serve.add_argument("--data", help="motion data folder for the viewer's samples (default: ../shared/data)")
     serve.set_defaults(func=_cmd_serve)
+
+    synth = sub.add_parser("synth", help="speech in, gestures out: a BVH (and the motion JSON) for an audio file")
+    synth.add_argument("speech", help="wav, mp3, ogg/opus, webm/opus, m4a, flac, ...")
+    synth.add_argument("-o", "--output", required=True, help="out.bvh")
+    synth.add_argument("--json", help="also write the motion JSON (words, retrieved gestures, gamma) here")
+    synth.add_argument("--style", help='style command, e.g. "excited" or "tired and sad"')
+    synth.add_argument("--transcript", help="what is said: aligned to the audio instead of recognised")
+    synth.add_argument("--gamma", type=float, help="style guidance weight in [-2, 1] (default: automatic, eq. 24)")
+    synth.add_argument("--seed", type=int, default=0, help="random seed: the same seed gives the same motion")
+    synth.add_argument("--seed-pose", help="BVH whose last frames the motion starts from (default: a neutral stance)")
+    synth.add_argument("--steps", type=int, help="DDIM steps (default: the model's)")
+    synth.add_argument("--threads", type=int, default=2, help="CPU threads / recogniser processes")
+    synth.add_argument("--max-seconds", type=float, default=None, help="refuse longer audio")
+    synth.set_defaults(func=_cmd_synth)
+
+    bench = sub.add_parser("bench", help="time the whole pipeline on real speech (stages, real-time factor, memory)")
+    bench.add_argument("speech", nargs="?", help="speech file (default: the BEAT2 take in the data folder)")
+    bench.add_argument("--long-minutes", type=float, default=10.0, help="also a input this long, made by repetition (0: skip)")
+    bench.add_argument("--threads", type=int, default=2)
+    bench.add_argument("--json", help="also write the figures to this JSON file")
+    bench.set_defaults(func=_cmd_bench)
 
     check = sub.add_parser("check-retarget", help="retarget every take and print the bone-direction fidelity")
     check.add_argument("--data", default=str(default_data_root()))

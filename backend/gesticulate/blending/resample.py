@@ -26,10 +26,35 @@ class Region:
     stop: int
 
 
+CONTEXT = 10  # frames held fixed on each side of a region inside its window, at least
+
+
 def window_around(region: Region, n_frames: int, window: int) -> int:
     """First frame of the model window that holds ``region`` as near its centre as the timeline allows."""
     centre = (region.start + region.stop) // 2
     return int(np.clip(centre - window // 2, 0, max(0, n_frames - window)))
+
+
+def group_regions(regions: list[Region], window: int, context: int = CONTEXT) -> list[list[Region]]:
+    """Sorted regions gathered so that each group fits one window with ``context`` frames around it."""
+    groups: list[list[Region]] = []
+    for r in regions:
+        if groups and r.stop - groups[-1][0].start + 2 * context <= window:
+            groups[-1].append(r)
+        else:
+            groups.append([r])
+    return groups
+
+
+def merge_regions(regions: list[Region]) -> list[Region]:
+    """Overlapping or touching regions as one (two seams a few frames apart are one transition)."""
+    merged: list[Region] = []
+    for r in sorted(regions, key=lambda r: r.start):
+        if merged and r.start <= merged[-1].stop:
+            merged[-1] = Region(merged[-1].start, max(merged[-1].stop, r.stop))
+        else:
+            merged.append(r)
+    return merged
 
 
 def masked_resample(
@@ -37,22 +62,27 @@ def masked_resample(
 ) -> Array:
     """``features`` (T, D) normalised, with each region drawn again given everything outside it.
 
-    Regions are done one after the other, so a later region sees the earlier ones' new frames.
+    Regions that fit one model window share it; all windows are sampled in one batch, each
+    seeing the frames outside its regions as they were before resampling.
     """
     out = np.array(features, dtype=np.float32, copy=True)
     n, dim = out.shape
     w = generator.cfg.window
-    for region in regions:
-        lo, hi = max(0, region.start), min(n, region.stop)
-        if hi <= lo:
-            continue
-        start = window_around(Region(lo, hi), n, w)
+    spans = [Region(max(0, r.start), min(n, r.stop)) for r in merge_regions(regions)]
+    groups = group_regions([r for r in spans if r.stop > r.start], w)
+    if not groups:
+        return out
+    starts = [window_around(Region(g[0].start, g[-1].stop), n, w) for g in groups]
+    known = np.zeros((len(groups), w, dim), np.float32)
+    mask = np.zeros((len(groups), w), bool)
+    for b, (group, start) in enumerate(zip(groups, starts, strict=True)):
         stop = min(n, start + w)
-        known = np.zeros((w, dim), np.float32)
-        known[: stop - start] = out[start:stop]
-        mask = np.zeros(w, bool)
-        mask[: stop - start] = True
-        mask[lo - start : hi - start] = False
-        win = generator.sample_window(known, mask, cond, start, steps, rng)
-        out[lo:hi] = win[lo - start : hi - start]
+        known[b, : stop - start] = out[start:stop]
+        mask[b, : stop - start] = True
+        for r in group:
+            mask[b, r.start - start : r.stop - start] = False
+    wins = generator.sample_windows(known, mask, cond, starts, steps, rng)
+    for b, (group, start) in enumerate(zip(groups, starts, strict=True)):
+        for r in group:
+            out[r.start : r.stop] = wins[b, r.start - start : r.stop - start]
     return out

@@ -84,44 +84,54 @@ class Generator:
         self, known: Array, mask: NDArray[np.bool_], cond: Conditions, start: int, steps: int, rng: np.random.Generator
     ) -> Array:
         """One window of normalised features; frames where ``mask`` is set are held to ``known``."""
+        return self.sample_windows(known[None], mask[None], cond, [start], steps, rng)[0]
+
+    def sample_windows(
+        self, known: Array, mask: NDArray[np.bool_], cond: Conditions, starts: list[int], steps: int, rng: np.random.Generator
+    ) -> Array:
+        """(B, W, D): B windows of the same run sampled in one batch (window b starts at frame ``starts[b]``)."""
         cfg = self.cfg
         w, s = cfg.window, cfg.seed_frames
+        n = len(starts)
         sched = DDIMScheduler(cfg.train_steps, cfg.schedule)
         sched.set_timesteps(steps)
 
-        def window(a: Array | None, dim: int) -> Array:
-            out = np.zeros((w, dim), np.float32)
+        def windows(a: Array | None, dim: int) -> Array:
+            out = np.zeros((n, w, dim), np.float32)
             if a is not None:
-                part = a[start : start + w]
-                out[: len(part)] = part
+                for b, start in enumerate(starts):
+                    part = a[start : start + w]
+                    out[b, : len(part)] = part
             return out
 
         styled = cond.style is not None and cond.gamma < 1.0
         guided = cond.style is not None and cond.gamma != 0.0 and cond.gamma < 1.0
-        batch = 2 if guided else 1
-        keep = np.zeros((batch, 4), np.float32)
-        keep[:, 0] = cond.audio is not None
-        keep[:, 1] = cond.text is not None
-        keep[0, 2] = styled
-        has_seed = bool(mask[:s].all())
-        keep[:, 3] = has_seed
-        style = np.zeros((batch, EMBED_DIM), np.float32)
+        # Guided sampling runs every window twice: styled rows first, then the same windows unstyled.
+        copies = 2 if guided else 1
+        keep = np.zeros((copies, n, 4), np.float32)
+        keep[..., 0] = cond.audio is not None
+        keep[..., 1] = cond.text is not None
+        keep[0, :, 2] = styled
+        has_seed = mask[:, :s].all(axis=1)
+        keep[..., 3] = has_seed
+        style = np.zeros((copies * n, EMBED_DIM), np.float32)
         if cond.style is not None:
             style[:] = cond.style
+        seed = np.where(has_seed[:, None, None], known[:, :s], 0.0).astype(np.float32)
         inputs = {
-            "audio": np.repeat(window(cond.audio, FEATURE_DIM)[None], batch, 0),
-            "text": np.repeat(window(cond.text, EMBED_DIM)[None], batch, 0),
-            "seed": np.repeat((known[:s] if has_seed else np.zeros((s, cfg.motion_dim), np.float32))[None], batch, 0),
+            "audio": np.tile(windows(cond.audio, FEATURE_DIM), (copies, 1, 1)),
+            "text": np.tile(windows(cond.text, EMBED_DIM), (copies, 1, 1)),
+            "seed": np.tile(seed, (copies, 1, 1)),
             "style": style,
-            "keep": keep,
+            "keep": keep.reshape(copies * n, 4),
         }
-        m = mask[:, None].astype(np.float32)
-        x = rng.standard_normal((w, cfg.motion_dim))
+        m = mask[..., None].astype(np.float32)
+        x = rng.standard_normal((n, w, cfg.motion_dim))
         for t in sched.timesteps:
-            inputs["x_t"] = np.repeat(x[None].astype(np.float32), batch, 0)
-            inputs["t"] = np.full((batch,), t, dtype=np.int64)
+            inputs["x_t"] = np.tile(x.astype(np.float32), (copies, 1, 1))
+            inputs["t"] = np.full((copies * n,), t, dtype=np.int64)
             pred = self.denoise(inputs).astype(np.float64)
-            x0 = (1.0 - cond.gamma) * pred[0] + cond.gamma * pred[1] if guided else pred[0]
+            x0 = (1.0 - cond.gamma) * pred[:n] + cond.gamma * pred[n:] if guided else pred
             x0 = np.where(m > 0.5, known, x0)
             x = sched.step(x0, int(t), x)
             x = sched.inpaint(x, known, m, sched.previous(int(t)), rng)

@@ -1,0 +1,124 @@
+"""``gesticulate bench``: the pipeline end to end on real speech, each case in a fresh process.
+
+Cases: the speech with recognition, the speech with its transcript given (forced alignment),
+and a long input made by repeating the speech (scaling, memory). Each runs in its own Python
+process so that its peak memory (its own and its recogniser workers') is its alone; the
+models are loaded before the clock starts, as a server has them loaded.
+"""
+
+from __future__ import annotations
+
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+import wave
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gesticulate.paths import default_data_root
+
+BEAT2_TAKE = "beat2/2_scott_0_1_1"
+
+
+def _write_wav(path: Path, samples: np.ndarray, rate: int) -> None:
+    pcm = (np.clip(samples, -1.0, 1.0) * 32767).astype("<i2")
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(rate)
+        w.writeframes(pcm.tobytes())
+
+
+def run_case(speech: Path, transcript: str | None, threads: int) -> dict[str, Any]:
+    """One synthesis, timed; runs in the calling process."""
+    from gesticulate.pipeline import SynthesisRequest, Synthesizer
+
+    t0 = time.perf_counter()
+    synthesizer = Synthesizer.load(threads=threads)
+    load_s = time.perf_counter() - t0
+    data = speech.read_bytes()
+    t0 = time.perf_counter()
+    result = synthesizer.synthesize_file(data, SynthesisRequest(style="", transcript=transcript, seed=0))
+    total = time.perf_counter() - t0
+    self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    child_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return {
+        "audio_s": round(result.audio.duration, 2), "total_s": round(total, 2),
+        "real_time_factor": round(total / result.audio.duration, 3), "load_s": round(load_s, 2),
+        "stages_s": {k: round(v, 2) for k, v in result.timings.items()},
+        "peak_rss_mb": round(self_kb / 1024, 1), "peak_worker_rss_mb": round(child_kb / 1024, 1),
+        "frames": result.motion.num_frames, "words": len(result.words), "placements": len(result.placements),
+    }
+
+
+def _in_subprocess(speech: Path, transcript: str | None, threads: int) -> dict[str, Any]:
+    cmd = [sys.executable, "-m", "gesticulate.pipeline.bench", str(speech), str(threads)]
+    proc = subprocess.run(cmd, input=transcript or "", capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise RuntimeError(f"bench case failed: {proc.stderr.strip()[-2000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def run_bench(speech: Path | None = None, long_minutes: float = 10.0, threads: int = 2) -> dict[str, Any]:
+    from gesticulate.audio.decode import decode_audio
+    from gesticulate.transcript.textgrid import read_textgrid
+
+    transcript = None
+    if speech is None:
+        base = default_data_root() / BEAT2_TAKE
+        speech = base.with_suffix(".wav")
+        if not speech.is_file():
+            raise FileNotFoundError(f"no speech given and {speech} is missing (set GESTICULATE_DATA or pass a file)")
+        transcript = " ".join(w.text for w in read_textgrid(base.with_suffix(".TextGrid")))
+    report: dict[str, Any] = {"speech": str(speech), "threads": threads, "cpus": _cpus()}
+    report["recognised"] = _in_subprocess(speech, None, threads)
+    if transcript:
+        report["transcript_given"] = _in_subprocess(speech, transcript, threads)
+    if long_minutes > 0:
+        audio = decode_audio(speech)
+        reps = int(np.ceil(long_minutes * 60 / audio.duration))
+        long = np.tile(audio.samples, reps)[: int(long_minutes * 60 * audio.sample_rate)]
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "long.wav"
+            _write_wav(path, long, audio.sample_rate)
+            report["long"] = _in_subprocess(path, None, threads)
+        base_rtf = report["recognised"]["real_time_factor"]
+        report["long"]["rtf_vs_short"] = round(report["long"]["real_time_factor"] / base_rtf, 2)
+    return report
+
+
+def _cpus() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                import os
+
+                return f"{os.cpu_count()} x {line.split(':', 1)[1].strip()}"
+    except OSError:
+        pass
+    return "unknown"
+
+
+def format_bench(report: dict[str, Any]) -> str:
+    lines = [f"speech: {report['speech']}  ({report['cpus']}, {report['threads']} threads)"]
+    for case in ("recognised", "transcript_given", "long"):
+        r = report.get(case)
+        if not r:
+            continue
+        stages = ", ".join(f"{k} {v:.2f}" for k, v in r["stages_s"].items())
+        lines.append(f"{case:>16}: {r['audio_s']:7.1f} s audio in {r['total_s']:6.2f} s (RTF {r['real_time_factor']:.3f}); "
+                     f"peak {r['peak_rss_mb']:.0f} MB + workers {r['peak_worker_rss_mb']:.0f} MB; "
+                     f"{r['words']} words, {r['placements']} gestures")
+        lines.append(f"{'':>18}stages (s): {stages}")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    # Child process of run_bench: speech path, threads; transcript on stdin (empty: recognise).
+    text = sys.stdin.read().strip()
+    print(json.dumps(run_case(Path(sys.argv[1]), text or None, int(sys.argv[2]))))
