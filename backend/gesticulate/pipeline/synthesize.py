@@ -17,20 +17,19 @@ from typing import Any
 import numpy as np
 
 from gesticulate.audio.decode import DEFAULT_SAMPLE_RATE, DecodedAudio, decode_audio
-from gesticulate.audio.features import audio_features, normalize
+from gesticulate.audio.features import audio_features
 from gesticulate.diffusion.representation import features_to_motion, motion_to_features
-from gesticulate.diffusion.sampler import GAMMA_MIN, Conditions, Generator
+from gesticulate.diffusion.sampler import GAMMA_MIN, Generator
 from gesticulate.formats.bvh import format_bvh
 from gesticulate.formats.motion_json import motion_to_json
 from gesticulate.library.store import GestureLibrary, load_library
 from gesticulate.motion.motion import Motion, resample
 from gesticulate.paths import MODELS_DIR
 from gesticulate.pipeline.compose import ComposeConfig, compose, place_clips
+from gesticulate.pipeline.conditions import build_conditions
 from gesticulate.retrieval.inference import Placement, Retriever
 from gesticulate.skeleton import canonical_skeleton
-from gesticulate.style.gamma import auto_gamma
 from gesticulate.text.encoder import TextEncoder
-from gesticulate.text.frames import frame_text_features
 from gesticulate.transcript.align import align
 from gesticulate.transcript.recognize import RecognizerConfig, recognize
 from gesticulate.transcript.words import Word, normalize_word
@@ -145,15 +144,7 @@ class Synthesizer:
         clock = time.perf_counter()
         _report(progress, "retrieve", 1.0)
 
-        gamma, inverted = None, ""
-        style = None
-        if req.style:
-            style = self.encoder.embed([req.style])[0]
-            report = auto_gamma(" ".join(w.text for w in words), req.style, self.encoder)
-            inverted = report.inverted_prompt
-            gamma = report.gamma if req.gamma is None else float(req.gamma)
-        text = frame_text_features(words, n_frames, FPS, self.encoder) if words else None
-        cond = Conditions(normalize(feats), text, style, 0.0 if gamma is None else gamma)
+        cond, choice = build_conditions(feats, words, req.style, req.gamma, self.encoder, FPS)
         clips = place_clips(placements, self.library, self.generator, n_frames, self.compose_config.fade, FPS)
         seed = self._seed_features(req.seed_pose)
         rng = np.random.default_rng(req.seed)
@@ -172,7 +163,8 @@ class Synthesizer:
         raw = self.generator.normalizer.decode(feats_out.astype(np.float64))
         start_xz = np.zeros(2) if req.seed_pose is None else resample(req.seed_pose, FPS).root_positions[-1, [0, 2]]
         meta = {
-            "generator": "diffusion+retrieval", "style_prompt": req.style, "inverted_prompt": inverted, "seed": req.seed,
+            "generator": "diffusion+retrieval", "style_prompt": req.style, "inverted_prompt": choice.inverted_prompt,
+            "seed": req.seed,
             "steps": steps, "transcript": "aligned" if req.transcript else "recognised",
             "audio_seconds": round(audio.duration, 3),
         }
@@ -181,7 +173,7 @@ class Synthesizer:
         timings["generate"] = round(end - clock, 4)
         timings["blend"] = _lap(end)
         kept = [c.placement for c in clips]
-        return SynthesisResult(motion, words, kept, gamma, inverted, timings, audio, req)
+        return SynthesisResult(motion, words, kept, choice.gamma, choice.inverted_prompt, timings, audio, req)
 
     def _transcribe(self, audio: DecodedAudio, transcript: str | None) -> list[Word]:
         if transcript:
