@@ -1,0 +1,128 @@
+"""Composition: retrieved units held on the timeline, smooth seams (eq. 25 + 26), units visible at their anchors."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gesticulate.audio.decode import DecodedAudio
+from gesticulate.audio.features import audio_features, normalize
+from gesticulate.blending.seams import peak_acceleration_near, reference_acceleration
+from gesticulate.diffusion.representation import features_to_motion
+from gesticulate.diffusion.sampler import Conditions
+from gesticulate.importers.catalog import find_takes
+from gesticulate.motion.motion import Motion
+from gesticulate.motion.rotations import quat_angle, quat_conjugate, quat_multiply
+from gesticulate.pipeline import Synthesizer
+from gesticulate.pipeline.compose import (
+    ComposeConfig,
+    compose,
+    generate_timeline,
+    known_frames,
+    place_clips,
+    seam_frames,
+)
+from gesticulate.retrieval.inference import Placement
+from gesticulate.skeleton import canonical_skeleton
+
+SECONDS = 30
+
+
+def layout(synthesizer: Synthesizer, seed: int) -> list[Placement]:
+    """Random library units, one after another with 0.7-2 s of generated motion between them."""
+    rng = np.random.default_rng(seed)
+    units = synthesizer.library.units
+    out: list[Placement] = []
+    t = rng.uniform(0.3, 1.5)
+    for i in rng.permutation(len(units)):
+        u = units[i]
+        if t + u.duration > SECONDS - 0.5:
+            break
+        out.append(Placement(u.id, u.type, t, t + u.duration, 0, "word", 1.0))
+        t += u.duration + rng.uniform(0.7, 2.0)
+    return out
+
+
+def to_motion(synthesizer: Synthesizer, feats: np.ndarray) -> Motion:
+    return features_to_motion(synthesizer.generator.normalizer.decode(feats.astype(np.float64)), canonical_skeleton(), 30.0)
+
+
+@pytest.fixture(scope="module")
+def conditions(speech: DecodedAudio) -> Conditions:
+    wave = np.tile(speech.samples, int(np.ceil(SECONDS / speech.duration)))[: SECONDS * 16000]
+    return Conditions(normalize(audio_features(wave, 16000, 30.0, SECONDS * 30)), None, None, 0.0)
+
+
+@pytest.fixture(scope="module")
+def training_p99(data_root: Path) -> float:
+    """99th percentile of joint accelerations in the generator's training motion (every 4th Bandai take + BEAT2)."""
+    takes = find_takes(data_root)
+    return reference_acceleration([t.load() for t in takes[::4]])
+
+
+@pytest.fixture(scope="module")
+def composed(synthesizer: Synthesizer, conditions: Conditions) -> list[dict[str, object]]:
+    runs = []
+    for seed in range(3):
+        n = SECONDS * 30
+        clips = place_clips(layout(synthesizer, seed), synthesizer.library, synthesizer.generator, n, 8)
+        start = synthesizer._seed_features(None)
+        runs.append({
+            "clips": clips,
+            "resampled": compose(synthesizer.generator, conditions, n, clips, start, 20, np.random.default_rng(seed)),
+            "crossfade": compose(synthesizer.generator, conditions, n, clips, start, 20, np.random.default_rng(seed),
+                                 ComposeConfig(resample_seams=False)),
+        })
+    return runs
+
+
+def test_seams_are_as_smooth_as_the_training_motion(
+    synthesizer: Synthesizer, composed: list[dict[str, object]], training_p99: float,
+) -> None:
+    peaks = {"resampled": [], "crossfade": []}
+    for run in composed:
+        seams = seam_frames(run["clips"])  # type: ignore[arg-type]
+        for key in peaks:
+            motion = to_motion(synthesizer, run[key])  # type: ignore[arg-type]
+            peaks[key] += [peak_acceleration_near(motion, [s]) / training_p99 for s in seams]
+    resampled, crossfade = np.array(peaks["resampled"]), np.array(peaks["crossfade"])
+    assert len(resampled) >= 20
+    print(f"seams: {len(resampled)}; peak / training p99: resampled max {resampled.max():.2f} mean {resampled.mean():.2f}, "
+          f"cross-fade alone max {crossfade.max():.2f} mean {crossfade.mean():.2f}")
+    assert resampled.max() <= 2.0
+    # Cross-fade alone leaves measurably rougher seams.
+    assert crossfade.max() > resampled.max() and crossfade.mean() > resampled.mean()
+
+
+def test_each_unit_shows_at_its_one_third_point(synthesizer: Synthesizer, composed: list[dict[str, object]]) -> None:
+    for run in composed:
+        motion = to_motion(synthesizer, run["resampled"])  # type: ignore[arg-type]
+        for clip in run["clips"]:  # type: ignore[attr-defined]
+            unit = to_motion(synthesizer, clip.features)
+            k = clip.third - clip.start
+            angles = quat_angle(quat_multiply(quat_conjugate(motion.rotations[clip.third]), unit.rotations[k]))
+            assert np.degrees(angles.max()) < 0.5, clip.placement.unit
+
+
+def test_clips_are_cut_to_the_timeline(synthesizer: Synthesizer) -> None:
+    u = synthesizer.library.units[0]
+    n = 60
+    clips = place_clips([Placement(u.id, u.type, -0.5, u.duration - 0.5, 0, "w", 1.0),
+                         Placement(u.id, u.type, 1.9, 1.9 + u.duration, 0, "w", 1.0)], synthesizer.library,
+                        synthesizer.generator, n, 8)
+    assert clips[0].start == 0 and clips[0].fade_in == 0
+    assert all(c.stop <= n for c in clips)
+    assert all(c.fade_out == 0 for c in clips if c.stop == n)
+
+
+def test_generation_keeps_known_frames_exactly(synthesizer: Synthesizer, conditions: Conditions) -> None:
+    n = 300
+    clips = place_clips(layout(synthesizer, 7), synthesizer.library, synthesizer.generator, n, 8)
+    clips = [dataclasses.replace(c, fade_in=0, fade_out=0) for c in clips if c.stop <= n]
+    known, mask = known_frames(clips, n, synthesizer.generator.cfg.motion_dim)
+    assert mask.any()
+    out = generate_timeline(synthesizer.generator, conditions, known, mask, None, 8, np.random.default_rng(0))
+    np.testing.assert_allclose(out[mask], known[mask], atol=1e-5)
