@@ -29,7 +29,8 @@ export class ApiError extends Error {
 
 type FetchFn = typeof fetch;
 
-async function errorMessage(res: Response): Promise<string> {
+/** The server's `detail` message, or the status line. */
+export async function errorMessage(res: Response): Promise<string> {
   const fallback = `${res.status} ${res.statusText}`.trim();
   try {
     const body: unknown = await res.json();

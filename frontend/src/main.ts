@@ -1,491 +1,170 @@
-/** UI wiring: sample list, gesture library, BVH import, playback controls, keyboard, render loop. */
+/** Wiring: views (Speak, Takes, Library, Samples), URL routing, file drops, kiosk mode, test hook. */
 import "./style.css";
-import * as THREE from "three";
-import { fetchHealth, fetchLibrary, fetchLibraryMotion, fetchSampleMotion, fetchSamples, importBvh, type SampleInfo } from "./api";
-import { filterUnits, groupByType, type LibraryUnit } from "./library";
-import { enableRowKeys, renderUnitCard, renderUnitList } from "./libraryView";
-import { Mannequin } from "./mannequin";
-import { parseMotion, parseMotionText, type Motion } from "./motionJson";
-import { Player } from "./player";
+import { fetchHealth } from "./api";
+import { loadAvatar } from "./avatar";
+import { el, errorText, messenger } from "./dom";
+import { kioskOptions } from "./kiosk";
+import { KioskMode } from "./kioskMode";
+import { LibraryPanel, unitKey } from "./libraryPanel";
+import { SamplesPanel } from "./samplesPanel";
 import { canonicalSkeleton } from "./skeleton";
-import { filterSamples, formatTime, groupBySource } from "./sampleList";
-import { fitBox, isUpperBody, motionBox, type Insets } from "./framing";
-import { Stage, type ViewName } from "./stage";
+import { takeKey, TakesPanel } from "./takesPanel";
 import { installTestHook } from "./testHook";
+import { Timeline } from "./timeline";
+import { classifyFile, enableWindowDrop } from "./upload";
+import { Viewer } from "./viewer";
 
-function el<T extends HTMLElement>(id: string): T {
-  const e = document.getElementById(id);
-  if (!e) throw new Error(`missing #${id}`);
-  return e as T;
-}
-
-const ui = {
-  status: el<HTMLSpanElement>("server-status"),
-  dropzone: el<HTMLLabelElement>("dropzone"),
-  fileInput: el<HTMLInputElement>("bvh-input"),
-  filter: el<HTMLInputElement>("sample-filter"),
-  count: el<HTMLSpanElement>("sample-count"),
-  list: el<HTMLElement>("sample-list"),
-  showSamples: el<HTMLButtonElement>("show-samples"),
-  showLibrary: el<HTMLButtonElement>("show-library"),
-  samplesView: el<HTMLElement>("samples-view"),
-  libraryView: el<HTMLElement>("library-view"),
-  libraryFilter: el<HTMLInputElement>("library-filter"),
-  libraryCount: el<HTMLSpanElement>("library-count"),
-  libraryList: el<HTMLElement>("library-list"),
-  card: el<HTMLElement>("unit-card"),
-  cardClose: el<HTMLButtonElement>("unit-card-close"),
-  viewport: el<HTMLDivElement>("viewport"),
-  nowPlaying: el<HTMLDivElement>("now-playing"),
-  message: el<HTMLDivElement>("message"),
-  controls: el<HTMLDivElement>("controls"),
-  play: el<HTMLButtonElement>("play"),
-  seek: el<HTMLInputElement>("seek"),
-  time: el<HTMLOutputElement>("time"),
-  speed: el<HTMLSelectElement>("speed"),
-  loop: el<HTMLInputElement>("loop"),
-  follow: el<HTMLInputElement>("follow"),
-  dropHint: el<HTMLDivElement>("drop-hint"),
+const showMessage = messenger(el("message"));
+const viewer = new Viewer();
+const timeline = new Timeline(el("timeline"));
+timeline.onSeek = (t) => {
+  viewer.onUserInput?.();
+  viewer.transport.seek(t);
 };
 
-const stage = new Stage(ui.viewport);
-const mannequin = new Mannequin(canonicalSkeleton);
-stage.scene.add(mannequin.object);
-const player = new Player(mannequin);
-
-const rootPos = new THREE.Vector3();
-let samples: SampleInfo[] = [];
-let currentId: string | null = null;
-let currentTitle = "Rest pose";
-/** The camera framing that suits what is playing ("gesture" for library units). */
-let currentFraming: ViewName = "body";
-/** For "gesture" framing: the box the upper body sweeps over the clip (x/z relative to the root). */
-let currentBox: THREE.Box3 | null = null;
-/** Bumped on every load so a slow response can't replace a newer choice. */
+/** Every load takes a token; a response that arrives after a newer choice is dropped. */
 let loadToken = 0;
-
-// ---- camera framing ------------------------------------------------------------------
-
-/** Stage pixels under the overlays: title (or card) on top, controls below, card on the right. */
-function stageInsets(): Insets {
-  const v = ui.viewport.getBoundingClientRect();
-  const bottom = Math.max(0, v.bottom - ui.controls.getBoundingClientRect().top);
-  if (ui.card.hidden) return { top: Math.max(0, ui.nowPlaying.getBoundingClientRect().bottom - v.top), right: 0, bottom, left: 0 };
-  const c = ui.card.getBoundingClientRect();
-  // A side card (wide stage) takes a column; a full-width one (phone) takes the top.
-  return c.width < v.width * 0.6 ? { top: 0, right: Math.max(0, v.right - c.left), bottom, left: 0 } : { top: Math.max(0, c.bottom - v.top), right: 0, bottom, left: 0 };
-}
-
-/** Put the camera where it shows what plays: the fitted gesture box, or a preset. */
-function frameCurrent(): void {
-  const root = mannequin.rootWorldPosition(rootPos);
-  if (currentFraming !== "gesture" || !currentBox) return stage.frame(currentFraming, root);
-  const box = currentBox.clone().translate(new THREE.Vector3(root.x, 0, root.z));
-  const fit = fitBox(box, { fov: stage.camera.fov, ...stage.size, direction: stage.viewDirection("gesture"), insets: stageInsets(), minDistance: 150 });
-  stage.place(fit, root);
-}
-
-// A stage that changes size (window, phone rotation) re-frames, unless the user placed the camera.
-stage.onResize = () => {
-  if (!stage.userMoved) frameCurrent();
+const nextToken = () => {
+  const mine = ++loadToken;
+  return () => mine === loadToken;
 };
 
-// ---- messages -------------------------------------------------------------------------
+const kiosk = kioskOptions(location.search);
+const samples = new SamplesPanel(viewer, showMessage, nextToken);
+const library = new LibraryPanel(viewer, showMessage, nextToken);
+const takes = new TakesPanel(viewer, timeline, showMessage, nextToken, kiosk.enabled ? kiosk.maxRecordSeconds : 60);
 
-let messageTimer: number | undefined;
-function showMessage(text: string, kind: "error" | "info" = "error"): void {
-  ui.message.textContent = text;
-  ui.message.dataset.kind = kind;
-  ui.message.hidden = false;
-  window.clearTimeout(messageTimer);
-  messageTimer = window.setTimeout(() => (ui.message.hidden = true), kind === "error" ? 8000 : 3000);
-}
+let shownId: string | null = null;
+viewer.onFrame = (time, playing) => {
+  timeline.update(time, playing);
+  if (viewer.currentId === shownId) return;
+  // Something else plays now: mark it in the lists, and drop what belonged to the last one.
+  shownId = viewer.currentId;
+  if (!shownId?.startsWith("library:")) library.hideCard();
+  if (!shownId?.startsWith("take:") && takes.current) takes.clear();
+  samples.markActive();
+  library.markActive();
+  takes.renderList();
+};
 
-function errorText(e: unknown): string {
-  return e instanceof Error ? e.message : String(e);
-}
+// ---- views --------------------------------------------------------------------------
 
-// ---- loading motions ------------------------------------------------------------------
+const VIEWS = ["speak", "takes", "library", "samples"] as const;
+type View = (typeof VIEWS)[number];
 
-function setMotion(motion: Motion, id: string, title: string, framing: ViewName = "body"): void {
-  currentId = id;
-  currentFraming = framing;
-  currentBox = framing === "gesture" ? motionBox(motion, mannequin, isUpperBody) : null;
-  currentTitle = `${title} · ${motion.numFrames} frames @ ${motion.fps} fps`;
-  player.speed = Number(ui.speed.value);
-  player.loop = ui.loop.checked;
-  player.load(motion, true);
-  ui.seek.max = String(motion.duration);
-  ui.seek.step = String(1 / motion.fps / 4);
-  ui.seek.disabled = ui.play.disabled = false;
-  ui.nowPlaying.textContent = currentTitle;
-  if (!id.startsWith("library:")) hideCard();
-  // Re-frame for what plays now, unless the user has placed the camera.
-  if (!stage.userMoved) frameCurrent();
-  markActive();
-  markActiveUnit();
-}
-
-async function loadSample(sample: SampleInfo): Promise<void> {
-  const token = ++loadToken;
-  ui.nowPlaying.textContent = `Loading ${sample.name}…`;
-  try {
-    const motion = parseMotion(await fetchSampleMotion(sample.id), canonicalSkeleton);
-    if (token !== loadToken) return;
-    setMotion(motion, sample.id, `${sample.source} / ${sample.name}`);
-    history.replaceState(null, "", `#sample=${encodeURIComponent(sample.id)}`);
-  } catch (e) {
-    if (token !== loadToken) return;
-    ui.nowPlaying.textContent = currentTitle;
-    showMessage(`Could not load ${sample.name}: ${errorText(e)}`);
+function showView(view: View, updateUrl = true): void {
+  for (const v of VIEWS) {
+    el(`${v}-view`).hidden = v !== view;
+    el(`show-${v}`).setAttribute("aria-pressed", String(v === view));
   }
-}
-
-async function loadFile(file: File): Promise<void> {
-  const token = ++loadToken;
-  const isJson = file.name.toLowerCase().endsWith(".json");
-  ui.nowPlaying.textContent = `${isJson ? "Reading" : "Importing"} ${file.name}…`;
-  try {
-    const motion = isJson
-      ? parseMotionText(await file.text(), canonicalSkeleton)
-      : parseMotion(await importBvh(file, file.name), canonicalSkeleton);
-    if (token !== loadToken) return;
-    setMotion(motion, `${isJson ? "file" : "bvh"}:${file.name}`, file.name);
-    history.replaceState(null, "", location.pathname);
-  } catch (e) {
-    if (token !== loadToken) return;
-    ui.nowPlaying.textContent = currentTitle;
-    showMessage(`Could not import ${file.name}: ${errorText(e)}`);
-  }
-}
-
-// ---- sample list ----------------------------------------------------------------------
-
-function renderList(): void {
-  const shown = filterSamples(samples, ui.filter.value);
-  ui.count.textContent = shown.length === samples.length ? `${samples.length}` : `${shown.length} / ${samples.length}`;
-  const frag = document.createDocumentFragment();
-  for (const group of groupBySource(shown)) {
-    const details = document.createElement("details");
-    details.open = true;
-    details.className = "group";
-    details.dataset.source = group.source;
-    const summary = document.createElement("summary");
-    summary.innerHTML = `<span></span><span class="badge"></span>`;
-    (summary.firstElementChild as HTMLElement).textContent = group.source;
-    (summary.lastElementChild as HTMLElement).textContent = String(group.samples.length);
-    details.appendChild(summary);
-    const ul = document.createElement("ul");
-    for (const s of group.samples) {
-      const li = document.createElement("li");
-      const button = document.createElement("button");
-      button.type = "button";
-      button.className = "sample";
-      button.dataset.id = s.id;
-      button.dataset.source = s.source;
-      button.title = s.id;
-      const name = document.createElement("span");
-      name.className = "name";
-      name.textContent = s.name;
-      const info = document.createElement("span");
-      info.className = "info";
-      info.textContent = [s.style, formatTime(s.duration)].filter(Boolean).join(" · ");
-      button.append(name, info);
-      li.appendChild(button);
-      ul.appendChild(li);
-    }
-    details.appendChild(ul);
-    frag.appendChild(details);
-  }
-  if (shown.length === 0) {
-    const p = document.createElement("p");
-    p.className = "empty";
-    p.textContent = samples.length === 0 ? "No samples on the server." : "No sample matches.";
-    frag.appendChild(p);
-  }
-  ui.list.replaceChildren(frag);
-  markActive();
-}
-
-function markCurrent(buttons: Iterable<HTMLButtonElement>, id: string | null): void {
-  for (const b of buttons) {
-    const active = b.dataset.id === id;
-    b.classList.toggle("active", active);
-    if (active) b.setAttribute("aria-current", "true");
-    else b.removeAttribute("aria-current");
-  }
-}
-
-function markActive(): void {
-  markCurrent(ui.list.querySelectorAll<HTMLButtonElement>("button.sample"), currentId);
-}
-
-ui.list.addEventListener("click", (ev) => {
-  const button = (ev.target as HTMLElement).closest<HTMLButtonElement>("button.sample");
-  const sample = button && samples.find((s) => s.id === button.dataset.id);
-  if (sample) void loadSample(sample);
-});
-ui.filter.addEventListener("input", renderList);
-enableRowKeys(ui.filter, ui.list, "button.sample");
-
-// ---- gesture library ------------------------------------------------------------------
-
-let units: LibraryUnit[] = [];
-let unitsRequest: Promise<void> | null = null;
-/** Types the user opened while not filtering (groups start closed: 86 types, 784 units). */
-const openTypes = new Set<string>();
-const unitKey = (id: string) => `library:${id}`;
-
-function activeUnitId(): string | null {
-  return currentId?.startsWith("library:") ? currentId.slice("library:".length) : null;
-}
-
-function renderLibrary(): void {
-  const query = ui.libraryFilter.value.trim();
-  const shown = filterUnits(units, query);
-  ui.libraryCount.textContent = shown.length === units.length ? `${units.length}` : `${shown.length} / ${units.length}`;
-  const active = units.find((u) => u.id === activeUnitId());
-  const open = new Set(openTypes);
-  if (active) open.add(active.type);
-  renderUnitList(ui.libraryList, groupByType(shown), {
-    openAll: query !== "",
-    openTypes: open,
-    emptyText: units.length === 0 ? "No gesture units on the server." : "No gesture matches.",
-  });
-  markActiveUnit();
-}
-
-/** Scroll the list (only the list, not the page) to the playing unit. */
-function scrollToActiveUnit(): void {
-  const row = ui.libraryList.querySelector<HTMLElement>(".unit.active");
-  if (!row) return;
-  const list = ui.libraryList.getBoundingClientRect();
-  const r = row.getBoundingClientRect();
-  const header = 32; // the sticky group title
-  if (r.top < list.top + header || r.bottom > list.bottom) ui.libraryList.scrollTop += r.top - list.top - header - 8;
-}
-
-function markActiveUnit(): void {
-  markCurrent(ui.libraryList.querySelectorAll<HTMLButtonElement>("button.unit"), activeUnitId());
-  const group = ui.libraryList.querySelector(".unit.active")?.closest("details");
-  if (group) group.open = true; // the playing unit is always in view
-}
-
-/** Fetch the unit list once (on first use of the library view). */
-function loadLibraryList(): Promise<void> {
-  unitsRequest ??= fetchLibrary()
-    .then((list) => void (units = list))
-    .catch((e: unknown) => showMessage(`Could not list the gesture library: ${errorText(e)}`))
-    .then(() => {
-      renderLibrary();
-      ui.libraryList.dataset.loaded = "true";
-    });
-  return unitsRequest;
-}
-
-function hideCard(): void {
-  if (ui.card.hidden) return;
-  ui.card.hidden = true;
-  ui.card.closest(".stage")?.classList.remove("has-card");
-  if (currentFraming === "gesture" && !stage.userMoved) frameCurrent(); // the card's room is free again
-}
-
-async function loadUnit(unit: LibraryUnit): Promise<void> {
-  const token = ++loadToken;
-  ui.nowPlaying.textContent = `Loading ${unit.id}…`;
-  try {
-    const motion = parseMotion(await fetchLibraryMotion(unit.id), canonicalSkeleton);
-    if (token !== loadToken) return;
-    renderUnitCard(ui.card, unit);
-    ui.card.closest(".stage")?.classList.add("has-card");
-    setMotion(motion, unitKey(unit.id), `library / ${unit.id}`, "gesture");
-    history.replaceState(null, "", `#library=${encodeURIComponent(unit.id)}`);
-  } catch (e) {
-    if (token !== loadToken) return;
-    ui.nowPlaying.textContent = currentTitle;
-    showMessage(`Could not load ${unit.id}: ${errorText(e)}`);
-  }
-}
-
-ui.libraryList.addEventListener("click", (ev) => {
-  const button = (ev.target as HTMLElement).closest<HTMLButtonElement>("button.unit");
-  const unit = button && units.find((u) => u.id === button.dataset.id);
-  if (unit) void loadUnit(unit);
-});
-// Remember which groups the user opened; while filtering every group is open anyway.
-ui.libraryList.addEventListener(
-  "toggle",
-  (ev) => {
-    const d = ev.target;
-    if (!(d instanceof HTMLDetailsElement) || !d.dataset.type || ui.libraryFilter.value.trim()) return;
-    if (d.open) openTypes.add(d.dataset.type);
-    else openTypes.delete(d.dataset.type);
-  },
-  true,
-);
-ui.libraryFilter.addEventListener("input", renderLibrary);
-enableRowKeys(ui.libraryFilter, ui.libraryList, "button.unit");
-ui.cardClose.addEventListener("click", hideCard);
-
-// ---- Samples | Library switch ---------------------------------------------------------
-
-type ListView = "samples" | "library";
-
-function showView(view: ListView, updateUrl = true): void {
-  const library = view === "library";
-  ui.samplesView.hidden = library;
-  ui.libraryView.hidden = !library;
-  ui.showSamples.setAttribute("aria-pressed", String(!library));
-  ui.showLibrary.setAttribute("aria-pressed", String(library));
   document.body.dataset.view = view;
-  if (library) void loadLibraryList();
-  if (updateUrl) {
-    const unit = activeUnitId();
-    const hash = library ? (unit ? `#library=${encodeURIComponent(unit)}` : "#library") : currentId && !currentId.includes(":") ? `#sample=${encodeURIComponent(currentId)}` : "";
-    history.replaceState(null, "", hash || location.pathname);
-  }
+  if (view === "library") void library.loadList();
+  if (view === "takes") void takes.refresh();
+  if (!updateUrl) return;
+  const id = viewer.currentId;
+  const unit = library.activeUnitId();
+  const hash =
+    view === "library"
+      ? unit ? `#library=${encodeURIComponent(unit)}` : "#library"
+      : view === "samples"
+        ? id && !id.includes(":") ? `#sample=${encodeURIComponent(id)}` : "#samples"
+        : takes.current ? `#take=${encodeURIComponent(takes.current.id)}` : view === "takes" ? "#takes" : "";
+  history.replaceState(null, "", hash || location.pathname + location.search);
 }
+for (const v of VIEWS) el(`show-${v}`).addEventListener("click", () => showView(v));
 
-ui.showSamples.addEventListener("click", () => showView("samples"));
-ui.showLibrary.addEventListener("click", () => showView("library"));
-
-async function init(): Promise<void> {
-  fetchHealth()
-    .then((h) => {
-      ui.status.textContent = `server ${h.version || h.status}`;
-      ui.status.dataset.ok = "true";
-    })
-    .catch(() => {
-      ui.status.textContent = "server offline";
-      ui.status.dataset.ok = "false";
-    });
-  try {
-    samples = await fetchSamples();
-  } catch (e) {
-    showMessage(`Could not list samples: ${errorText(e)}`);
-  }
-  renderList();
-  ui.list.dataset.loaded = "true";
-  loadFromHash();
-}
-
-/** `#sample=<id>` links straight to a sample, `#library` to the gesture library, `#library=<id>` to a unit. */
+/** `#sample=<id>`, `#library`, `#library=<unit id>`, `#take=<id>`, `#takes`, `#samples`. */
 function loadFromHash(): void {
   const params = new URLSearchParams(location.hash.slice(1));
   const unitId = params.get("library");
   if (unitId !== null) {
     showView("library", false);
-    if (!unitId || unitKey(unitId) === currentId) return;
-    void loadLibraryList().then(() => {
-      const unit = units.find((u) => u.id === unitId);
-      if (!unit) return showMessage(`No gesture unit ${unitId}`);
-      // A link to a unit the filter hides clears the filter.
-      if (!filterUnits([unit], ui.libraryFilter.value).length) {
-        ui.libraryFilter.value = "";
-        renderLibrary();
-      }
-      void loadUnit(unit).then(scrollToActiveUnit);
-    });
+    if (unitId && unitKey(unitId) !== viewer.currentId) void library.open(unitId);
     return;
   }
+  const takeId = params.get("take");
+  if (takeId !== null) {
+    showView(params.has("takes") ? "takes" : "speak", false);
+    if (takeId && takeKey(takeId) !== viewer.currentId) void takes.open(takeId);
+    return;
+  }
+  if (params.has("takes")) return showView("takes", false);
   const wanted = params.get("sample");
-  if (wanted !== null) showView("samples", false);
-  const sample = wanted && wanted !== currentId ? samples.find((s) => s.id === wanted) : undefined;
-  if (sample) void loadSample(sample);
+  if (wanted !== null || params.has("samples")) showView("samples", false);
+  const sample = wanted && wanted !== viewer.currentId ? samples.find(wanted) : undefined;
+  if (sample) void samples.load(sample);
 }
 window.addEventListener("hashchange", loadFromHash);
 
-// ---- files: input and drag & drop -----------------------------------------------------
+// ---- files: chosen or dropped anywhere ------------------------------------------------
 
-ui.fileInput.addEventListener("change", () => {
-  const file = ui.fileInput.files?.[0];
-  if (file) void loadFile(file);
-  ui.fileInput.value = "";
-});
-
-let dragDepth = 0;
-window.addEventListener("dragenter", (ev) => {
-  if (!ev.dataTransfer?.types.includes("Files")) return;
-  dragDepth++;
-  ui.dropHint.hidden = false;
-});
-window.addEventListener("dragleave", () => {
-  dragDepth = Math.max(0, dragDepth - 1);
-  if (dragDepth === 0) ui.dropHint.hidden = true;
-});
-window.addEventListener("dragover", (ev) => ev.preventDefault());
-window.addEventListener("drop", (ev) => {
-  ev.preventDefault();
-  dragDepth = 0;
-  ui.dropHint.hidden = true;
-  const file = ev.dataTransfer?.files[0];
-  if (file) void loadFile(file);
-});
-
-// ---- playback controls ----------------------------------------------------------------
-
-let seeking = false;
-let shownTime = -1;
-let shownPlaying: boolean | null = null;
-function updateControls(): void {
-  const s = player.state;
-  if (s.playing !== shownPlaying) {
-    shownPlaying = s.playing;
-    ui.play.classList.toggle("playing", s.playing);
-    ui.play.setAttribute("aria-label", s.playing ? "Pause" : "Play");
-  }
-  if (s.time !== shownTime) {
-    shownTime = s.time;
-    if (document.activeElement !== ui.seek || !seeking) ui.seek.value = String(s.time);
-    ui.time.textContent = `${formatTime(s.time)} / ${formatTime(s.duration)}`;
-    ui.time.title = `frame ${s.frame + 1} of ${s.numFrames}`;
+async function openAvatar(file: File): Promise<void> {
+  const label = el("avatar-label");
+  try {
+    const avatar = await loadAvatar(await file.arrayBuffer(), canonicalSkeleton, 110);
+    viewer.setAvatar(avatar);
+    label.textContent = `Avatar: ${file.name}`;
+    el("avatar-hint").textContent = `${avatar.mappedJoints} of ${canonicalSkeleton.joints.length} joints mapped · drop another to replace it`;
+    if (avatar.map.missing.length) console.info(`avatar: no bones for ${avatar.map.missing.join(", ")}`);
+  } catch (e) {
+    showMessage(`Could not use ${file.name} as an avatar: ${errorText(e)}`);
   }
 }
-player.onChange = updateControls;
 
-ui.play.addEventListener("click", () => player.toggle());
-ui.seek.addEventListener("pointerdown", () => (seeking = true));
-ui.seek.addEventListener("pointerup", () => (seeking = false));
-ui.seek.addEventListener("input", () => player.seek(Number(ui.seek.value)));
-ui.speed.addEventListener("change", () => (player.speed = Number(ui.speed.value)));
-ui.loop.addEventListener("change", () => (player.loop = ui.loop.checked));
-
-window.addEventListener("keydown", (ev) => {
-  const t = ev.target as HTMLElement;
-  const typing = t instanceof HTMLInputElement && t.type !== "checkbox" && t.type !== "range";
-  if (typing || t instanceof HTMLSelectElement || t instanceof HTMLTextAreaElement || ev.ctrlKey || ev.metaKey || ev.altKey) return;
-  if (ev.key === " " || ev.code === "Space") {
-    ev.preventDefault();
-    player.toggle();
-  } else if (ev.key === "ArrowRight" || ev.key === "ArrowLeft") {
-    ev.preventDefault();
-    player.step((ev.key === "ArrowRight" ? 1 : -1) * (ev.shiftKey ? 10 : 1));
-  } else if (ev.key === "f" || ev.key === "F") {
-    frameCurrent();
-  } else if (ev.key === "Escape" && !ui.card.hidden) {
-    hideCard();
-  }
+function openFile(file: File): void {
+  const kind = classifyFile(file.name, file.type);
+  if (kind === "bvh" || kind === "motion-json") void samples.loadFile(file);
+  else if (kind === "avatar") void openAvatar(file);
+  else void takes.upload(file); // audio, or a clear "not an audio file" message
+}
+enableWindowDrop(el("drop-hint"), openFile);
+el<HTMLInputElement>("avatar-input").addEventListener("change", (ev) => {
+  const input = ev.target as HTMLInputElement;
+  const file = input.files?.[0];
+  if (file) void openAvatar(file);
+  input.value = "";
 });
 
-// ---- render loop ----------------------------------------------------------------------
+// ---- start ----------------------------------------------------------------------------
 
-let last = performance.now();
-stage.renderer.setAnimationLoop((now: number) => {
-  // Clamp the step so a hidden tab doesn't jump ahead on its return.
-  const dt = Math.min((now - last) / 1000, 0.1);
-  last = now;
-  player.tick(dt);
-  if (ui.follow.checked) stage.follow(mannequin.rootWorldPosition(rootPos));
-  stage.render();
-});
+const kioskMode = kiosk.enabled ? new KioskMode(viewer, takes, kiosk) : null;
 
 installTestHook({
   state: () => {
-    const s = player.state;
-    return { time: s.time, frame: s.frame, playing: s.playing, sampleId: currentId, numFrames: s.numFrames };
+    const s = viewer.player.state;
+    const audio = viewer.transport.audio;
+    return {
+      time: s.time,
+      frame: s.frame,
+      playing: viewer.transport.playing,
+      sampleId: viewer.currentId,
+      numFrames: s.numFrames,
+      takeId: viewer.currentId?.startsWith("take:") ? viewer.currentId.slice(5) : null,
+      audioTime: audio ? audio.currentTime : null,
+      audioPaused: audio ? audio.paused : null,
+      renderCount: viewer.renderCount,
+      firstFrameAt: viewer.firstFrameAt,
+      kiosk: kioskMode?.state ?? null,
+      avatarJoints: viewer.avatarJoints,
+    };
   },
-  jointWorldPosition: (name) => mannequin.jointWorldPosition(name),
+  jointWorldPosition: (name) => viewer.mannequin.jointWorldPosition(name),
+  samplePose: (t) => viewer.sampleAt(t),
 });
 
-updateControls();
+async function init(): Promise<void> {
+  const status = el("server-status");
+  fetchHealth()
+    .then((h) => {
+      status.textContent = `server ${h.version || h.status}`;
+      status.dataset.ok = "true";
+    })
+    .catch(() => {
+      status.textContent = "server offline";
+      status.dataset.ok = "false";
+    });
+  if (!kiosk.enabled) void takes.refresh();
+  await samples.init();
+  if (!kiosk.enabled) loadFromHash();
+}
 void init();

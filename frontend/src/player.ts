@@ -5,7 +5,7 @@
  * dense per-frame quaternions on a fixed skeleton, so sampling is a two-frame slerp per
  * joint into a reusable buffer. Building an AnimationClip would copy the data into 53
  * tracks and hide the frame maths behind the mixer's own clock, while seek, frame
- * stepping, the test hook and a future audio clock all want "pose at time t" and
+ * stepping, the test hook and the audio clock (clock.ts) all want "pose at time t" and
  * "which frame is this" to be explicit, pure and unit-testable. (The BVH fixture test
  * does use an AnimationMixer: there the clip comes from three's BVHLoader.)
  */
@@ -140,6 +140,14 @@ export class Player {
     this.apply();
   }
 
+  /** Forget the motion (the pose stays where it is). */
+  unload(): void {
+    this.motion = null;
+    this._time = 0;
+    this._playing = false;
+    this.onChange?.();
+  }
+
   get state(): PlayerState {
     const m = this.motion;
     return {
@@ -185,6 +193,19 @@ export class Player {
     this.apply();
   }
 
+  /**
+   * Show the pose at an outside clock's time (the audio element's, for a take): the player's
+   * time becomes exactly `time`, so what is on screen and the clock can't drift apart.
+   */
+  showAt(time: number, playing: boolean): void {
+    const m = this.motion;
+    if (!m) return;
+    const changed = time !== this._time || playing !== this._playing;
+    this._time = Math.max(0, time);
+    this._playing = playing;
+    if (changed) this.apply();
+  }
+
   /** Advance the clock by `dt` wall-clock seconds (call once per animation frame). */
   tick(dt: number): void {
     const m = this.motion;
@@ -197,7 +218,7 @@ export class Player {
 
   private apply(): void {
     if (this.motion) {
-      samplePose(this.motion, this._time, this.root, this.quats);
+      samplePose(this.motion, this._time, this.root, this.quats); // samplePose clamps to the clip
       this.target.setPose(this.root, this.quats);
     }
     this.onChange?.();

@@ -1,28 +1,45 @@
 /**
  * `window.__gesticulate`: a small read-only hook for end-to-end tests and debugging.
  *
- *   state()                  -> { time, frame, playing, sampleId, numFrames }
- *                               time in seconds, frame = index of the frame shown,
- *                               sampleId = the /api/samples id, "library:<unit id>" for a
- *                               gesture library unit, "bvh:<file name>" for an imported BVH,
- *                               "file:<name>" for a local motion JSON, or null before
- *                               anything is loaded.
+ *   state()                  -> ViewerState (below)
  *   jointWorldPosition(name) -> [x, y, z] world position of a canonical joint in cm
  *                               (Y up, +Z forward), or null for an unknown joint;
  *                               "<joint>:end" is its end site, e.g. "RightHandIndex3:end"
  *                               (the index fingertip).
+ *   samplePose(t)            -> the current motion's pose at time t without showing it:
+ *                               { root: [x, y, z], quats: [x, y, z, w, ...] } (skeleton order), or null.
  */
 export interface ViewerState {
+  /** Animation time: the time of the pose on screen, seconds. */
   readonly time: number;
+  /** Index of the frame shown (frame i is at i / fps). */
   readonly frame: number;
   readonly playing: boolean;
+  /**
+   * What plays: the /api/samples id, "library:<unit id>", "bvh:<file name>", "file:<name>",
+   * "take:<take id>", or null before anything is loaded.
+   */
   readonly sampleId: string | null;
   readonly numFrames: number;
+  /** The take on the stage, or null. */
+  readonly takeId: string | null;
+  /** `audio.currentTime` of the take's audio element, read now; null when no audio clocks the motion. */
+  readonly audioTime: number | null;
+  readonly audioPaused: boolean | null;
+  /** Frames rendered since the page loaded (for frame-rate measurements). */
+  readonly renderCount: number;
+  /** performance.now() when the current motion's first frame was drawn, null before. */
+  readonly firstFrameAt: number | null;
+  /** Kiosk mode's phase, or null outside kiosk mode. */
+  readonly kiosk: string | null;
+  /** Number of joints the avatar plays, 0 without one. */
+  readonly avatarJoints: number;
 }
 
 export interface GesticulateHook {
   state(): ViewerState;
   jointWorldPosition(name: string): [number, number, number] | null;
+  samplePose(time: number): { root: number[]; quats: number[] } | null;
 }
 
 declare global {

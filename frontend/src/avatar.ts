@@ -1,0 +1,218 @@
+/**
+ * An optional avatar: a Mixamo-rigged GLB that plays the take by joint name beside the mannequin.
+ *
+ * The canonical skeleton's rest frames are world-aligned (T-pose), so its local rotations
+ * compose into world rotations G_j. A GLB bone has its own bind frame B_b (any orientation,
+ * any rest pose: T, A, ...). Per bone we compute a rest correction D_b, the world rotation
+ * that turns the bone's bind directions (to its children) onto the canonical rest directions,
+ * so T_b = D_b B_b is the bone's frame in the canonical T-pose. Playing then sets the bone's
+ * world rotation to G_j T_b: the canonical rotation applied relative to that rest.
+ */
+import * as THREE from "three";
+import type { SkeletonDef } from "./skeleton";
+
+/**
+ * The canonical joint a GLB node name stands for, or null. Mixamo names bones
+ * `mixamorig:Hips`; three's GLTFLoader sanitises node names (drops the ':'), so the
+ * same bone also arrives as `mixamorigHips`. Plain `Hips` and `mixamorig1:`-style prefixes too.
+ */
+export function canonicalBoneName(name: string, canonical: ReadonlySet<string> | ReadonlyMap<string, unknown>): string | null {
+  const bare = name.replace(/^mixamorig\d*[:_]?/i, "");
+  return canonical.has(bare) ? bare : null;
+}
+
+export interface BoneMap {
+  /** Canonical joint name -> the node that plays it. */
+  readonly byJoint: ReadonlyMap<string, THREE.Object3D>;
+  /** Canonical joints the GLB has no bone for (they are simply not shown). */
+  readonly missing: readonly string[];
+}
+
+/** Map a model's nodes onto the canonical joints by name (the first node of each name wins). */
+export function mapBones(root: THREE.Object3D, skeleton: SkeletonDef): BoneMap {
+  const byJoint = new Map<string, THREE.Object3D>();
+  root.traverse((node) => {
+    const joint = canonicalBoneName(node.name, skeleton.index);
+    if (joint && !byJoint.has(joint)) byJoint.set(joint, node);
+  });
+  return { byJoint, missing: skeleton.joints.map((j) => j.name).filter((n) => !byJoint.has(n)) };
+}
+
+/**
+ * The rotation that takes direction a1 onto b1 and the plane (a1, a2) onto (b1, b2); with a
+ * missing or collinear second pair, the shortest rotation of a1 onto b1.
+ */
+export function alignRotation(a1: THREE.Vector3, b1: THREE.Vector3, a2?: THREE.Vector3, b2?: THREE.Vector3): THREE.Quaternion {
+  const frame = (u: THREE.Vector3, v: THREE.Vector3): THREE.Matrix4 | null => {
+    const e1 = u.clone().normalize();
+    const e3 = new THREE.Vector3().crossVectors(u, v);
+    if (e3.lengthSq() < 1e-8 * u.lengthSq() * v.lengthSq()) return null;
+    e3.normalize();
+    const e2 = new THREE.Vector3().crossVectors(e3, e1);
+    return new THREE.Matrix4().makeBasis(e1, e2, e3);
+  };
+  const fa = a2 && frame(a1, a2);
+  const fb = b2 && frame(b1, b2);
+  if (fa && fb) return new THREE.Quaternion().setFromRotationMatrix(fb.multiply(fa.transpose()));
+  return new THREE.Quaternion().setFromUnitVectors(a1.clone().normalize(), b1.clone().normalize());
+}
+
+/** The children whose directions define a joint's rest frame: the main one first. */
+function frameChildren(skeleton: SkeletonDef, j: number): number[] {
+  const kids = [...(skeleton.children[j] ?? [])];
+  const name = (i: number) => skeleton.joints[i]?.name ?? "";
+  const main = kids.find((k) => /HandMiddle1$/.test(name(k))) ?? kids[0];
+  return main === undefined ? [] : [main, ...kids.filter((k) => k !== main)];
+}
+
+interface Node {
+  readonly node: THREE.Object3D;
+  /** Index in `nodes` of the parent, -1 for the top bone. */
+  readonly parent: number;
+  /** Canonical joint index, or -1 for a bone that just follows its parent. */
+  readonly joint: number;
+  readonly bindLocal: THREE.Quaternion;
+  /** T_b: the bone's world frame in the canonical T-pose (mapped bones only). */
+  readonly rest: THREE.Quaternion;
+}
+
+const tmpQ = new THREE.Quaternion();
+const tmpV = new THREE.Vector3();
+
+export class Avatar {
+  /** Add this to the scene; it is scaled so the avatar's hips stand as high as the mannequin's. */
+  readonly object = new THREE.Group();
+  readonly map: BoneMap;
+  private readonly nodes: Node[] = [];
+  private readonly topParentWorld = new THREE.Quaternion();
+  private readonly world: THREE.Quaternion[];
+  private readonly canonicalWorld: THREE.Quaternion[];
+  private readonly hips: THREE.Object3D;
+  private readonly hipsRest: THREE.Vector3;
+  private readonly scale: number;
+
+  /** `model` is the GLB's scene; `offsetX` (cm) puts it beside the mannequin. */
+  constructor(
+    model: THREE.Object3D,
+    private readonly skeleton: SkeletonDef,
+    offsetX = 0,
+  ) {
+    this.object.name = "avatar";
+    this.object.add(model);
+    this.object.updateMatrixWorld(true);
+    this.map = mapBones(model, skeleton);
+    const hips = this.map.byJoint.get(skeleton.joints[0]?.name ?? "Hips");
+    if (!hips) throw new Error("the model has no Hips bone (Mixamo names expected, e.g. mixamorig:Hips)");
+    this.hips = hips;
+    if (this.map.byJoint.size < 10) throw new Error(`only ${this.map.byJoint.size} of the model's bones have Mixamo names`);
+
+    // Everything below in the avatar's own space (this.object at identity).
+    const inv = new THREE.Matrix4().copy(this.object.matrixWorld).invert();
+    const posOf = (o: THREE.Object3D) => new THREE.Vector3().setFromMatrixPosition(o.matrixWorld).applyMatrix4(inv);
+    const quatOf = (o: THREE.Object3D) => o.getWorldQuaternion(new THREE.Quaternion());
+
+    // Scale: hips bind height against the canonical rest height (feet on the floor in both).
+    const restHips = skeleton.joints[0]?.offset[1] ?? 95;
+    const hipsPos = posOf(hips);
+    this.scale = hipsPos.y > 1e-6 ? restHips / hipsPos.y : 1;
+    this.hipsRest = hipsPos;
+
+    const jointOf = new Map<THREE.Object3D, number>();
+    for (const [name, node] of this.map.byJoint) jointOf.set(node, skeleton.index.get(name) as number);
+    if (hips.parent) hips.parent.getWorldQuaternion(this.topParentWorld);
+
+    // Depth-first from the hips: parents before children.
+    const walk = (node: THREE.Object3D, parent: number) => {
+      const joint = jointOf.get(node) ?? -1;
+      const rest = joint >= 0 ? this.restFrame(node, joint, posOf, quatOf) : new THREE.Quaternion();
+      this.nodes.push({ node, parent, joint, bindLocal: node.quaternion.clone(), rest });
+      const me = this.nodes.length - 1;
+      for (const c of node.children) if ((c as THREE.Bone).isBone || jointOf.has(c)) walk(c, me);
+    };
+    walk(hips, -1);
+    this.world = this.nodes.map(() => new THREE.Quaternion());
+    this.canonicalWorld = skeleton.joints.map(() => new THREE.Quaternion());
+
+    this.object.scale.setScalar(this.scale);
+    this.object.position.x = offsetX;
+    this.object.updateMatrixWorld(true);
+  }
+
+  /** Number of canonical joints this avatar plays. */
+  get mappedJoints(): number {
+    return this.map.byJoint.size;
+  }
+
+  /** T_b = D_b B_b for a mapped bone: its bind frame turned so its children lie where the canonical rest has them. */
+  private restFrame(node: THREE.Object3D, joint: number, posOf: (o: THREE.Object3D) => THREE.Vector3, quatOf: (o: THREE.Object3D) => THREE.Quaternion): THREE.Quaternion {
+    const bind = quatOf(node);
+    const origin = posOf(node);
+    const pairs: [THREE.Vector3, THREE.Vector3][] = [];
+    for (const c of frameChildren(this.skeleton, joint)) {
+      const child = this.map.byJoint.get(this.skeleton.joints[c]?.name ?? "");
+      const def = this.skeleton.joints[c];
+      if (!child || !def) continue;
+      const a = posOf(child).sub(origin);
+      if (a.lengthSq() > 1e-12) pairs.push([a, new THREE.Vector3(...def.offset)]);
+      if (pairs.length === 2) break;
+    }
+    // A leaf joint (head, fingertip, toe): its end bone (Mixamo's HeadTop_End, ...) against the end site.
+    const site = this.skeleton.joints[joint]?.endSite;
+    if (pairs.length === 0 && site) {
+      const end = node.children.find((c) => c.position.lengthSq() > 0);
+      if (end) pairs.push([posOf(end).sub(origin), new THREE.Vector3(...site)]);
+    }
+    if (pairs.length === 0) {
+      // Nothing to measure: keep the parent's correction (D_parent), i.e. T = D_p B.
+      const parentJoint = this.skeleton.joints[joint]?.parent ?? -1;
+      const parent = this.nodes.find((n) => n.joint === parentJoint);
+      if (!parent) return bind;
+      const parentBind = quatOf(parent.node);
+      const dParent = parent.rest.clone().multiply(parentBind.invert());
+      return dParent.multiply(bind);
+    }
+    const [p1, p2] = pairs;
+    const d = alignRotation((p1 as [THREE.Vector3, THREE.Vector3])[0], (p1 as [THREE.Vector3, THREE.Vector3])[1], p2?.[0], p2?.[1]);
+    return d.multiply(bind);
+  }
+
+  /** Same interface as the mannequin: Hips world position (cm) and canonical local rotations (xyzw). */
+  setPose(root: ArrayLike<number>, quats: ArrayLike<number>): void {
+    const sk = this.skeleton;
+    for (let j = 0; j < sk.joints.length; j++) {
+      const o = j * 4;
+      const g = (this.canonicalWorld[j] as THREE.Quaternion).set(quats[o] as number, quats[o + 1] as number, quats[o + 2] as number, quats[o + 3] as number);
+      const p = sk.joints[j]?.parent ?? -1;
+      if (p >= 0) g.premultiply(this.canonicalWorld[p] as THREE.Quaternion);
+    }
+    for (let i = 0; i < this.nodes.length; i++) {
+      const n = this.nodes[i] as Node;
+      const parentWorld = n.parent >= 0 ? (this.world[n.parent] as THREE.Quaternion) : this.topParentWorld;
+      const w = this.world[i] as THREE.Quaternion;
+      if (n.joint >= 0) w.copy(this.canonicalWorld[n.joint] as THREE.Quaternion).multiply(n.rest);
+      else w.copy(parentWorld).multiply(n.bindLocal);
+      n.node.quaternion.copy(tmpQ.copy(parentWorld).invert().multiply(w));
+    }
+    // Hips: the canonical root displacement from rest, in the avatar's (unscaled) space.
+    const rest = sk.joints[0]?.offset ?? [0, 95, 0];
+    tmpV.set(((root[0] as number) - rest[0]) / this.scale, ((root[1] as number) - rest[1]) / this.scale, ((root[2] as number) - rest[2]) / this.scale).add(this.hipsRest);
+    this.object.updateMatrixWorld(true);
+    this.hips.parent?.worldToLocal(this.object.localToWorld(tmpV));
+    this.hips.position.copy(tmpV);
+    this.object.updateMatrixWorld(true);
+  }
+}
+
+/** Load a GLB file (three's GLTFLoader, loaded on first use) and wrap it as an Avatar. */
+export async function loadAvatar(data: ArrayBuffer, skeleton: SkeletonDef, offsetX: number): Promise<Avatar> {
+  const { GLTFLoader } = await import("three/examples/jsm/loaders/GLTFLoader.js");
+  const gltf = await new GLTFLoader().parseAsync(data, "");
+  gltf.scene.traverse((o) => {
+    if ((o as THREE.Mesh).isMesh) {
+      o.castShadow = true;
+      // Skinned meshes move out of their bind bounds; culling them by those bounds would hide them.
+      o.frustumCulled = false;
+    }
+  });
+  return new Avatar(gltf.scene, skeleton, offsetX);
+}

@@ -1,0 +1,91 @@
+/** Kiosk mode's screen: the one big button over the stage, its phases, the idle reset. */
+import { el } from "./dom";
+import { IdleTimer, KIOSK_LABELS, type KioskOptions, type KioskPhase } from "./kiosk";
+import { STAGE_LABELS } from "./progress";
+import type { TakesPanel } from "./takesPanel";
+import type { Viewer } from "./viewer";
+
+export class KioskMode {
+  private phase: KioskPhase = "ready";
+  private readonly idle: IdleTimer;
+  private readonly ui = {
+    root: el<HTMLElement>("kiosk"),
+    button: el<HTMLButtonElement>("kiosk-button"),
+    title: el<HTMLSpanElement>("kiosk-title"),
+    hint: el<HTMLSpanElement>("kiosk-hint"),
+    bar: el<HTMLDivElement>("kiosk-progress"),
+    fill: el<HTMLDivElement>("kiosk-progress-fill"),
+  };
+
+  constructor(
+    private readonly viewer: Viewer,
+    private readonly takes: TakesPanel,
+    opts: KioskOptions,
+  ) {
+    this.idle = new IdleTimer(opts.idleSeconds * 1000);
+    el<HTMLInputElement>("style").value = opts.style;
+    document.body.classList.add("kiosk");
+    this.ui.root.hidden = false;
+    viewer.setLoop(false);
+    this.ui.button.addEventListener("click", () => void this.press());
+    for (const type of ["pointerdown", "keydown", "wheel"] as const) window.addEventListener(type, () => this.idle.poke(), { passive: true });
+    viewer.onUserInput = () => this.idle.poke();
+    takes.onProgress = (p) => {
+      if (p && this.phase === "recording") this.set("working"); // the recording went up
+      if (this.phase !== "working") return;
+      this.ui.fill.style.width = `${((p?.fraction ?? 1) * 100).toFixed(1)}%`;
+      if (p?.stage) this.ui.hint.textContent = `${STAGE_LABELS[p.stage]}…`;
+    };
+    takes.audio.addEventListener("ended", () => {
+      if (this.phase === "playing") this.set("finished");
+    });
+    window.setInterval(() => this.checkIdle(), 500);
+    this.set("ready");
+  }
+
+  get state(): KioskPhase {
+    return this.phase;
+  }
+
+  private set(phase: KioskPhase): void {
+    this.phase = phase;
+    const ui = this.ui;
+    ui.root.dataset.phase = phase;
+    ui.title.textContent = KIOSK_LABELS[phase].title;
+    ui.hint.textContent = KIOSK_LABELS[phase].hint;
+    ui.button.setAttribute("aria-label", KIOSK_LABELS[phase].title);
+    ui.button.disabled = phase === "working";
+    ui.bar.hidden = phase !== "working";
+    if (phase === "working") ui.fill.style.width = "0%";
+    // The reset countdown runs once the take has played.
+    if (phase === "finished") this.idle.arm();
+    else this.idle.disarm();
+  }
+
+  private async press(): Promise<void> {
+    this.idle.poke();
+    // Full screen needs a user gesture: the first press gives one. Refusal (headless, iframe) is fine.
+    if (!document.fullscreenElement) document.documentElement.requestFullscreen?.().catch(() => undefined);
+    if (this.phase === "recording") return this.takes.toggleRecording();
+    if (this.phase === "working") return;
+    this.reset();
+    this.set("recording");
+    // Resolves once the recording was submitted and the take shown (or it failed).
+    await this.takes.toggleRecording();
+    if (this.takes.current && this.viewer.currentId === `take:${this.takes.current.id}`) this.set("playing");
+    else this.set("ready");
+  }
+
+  private checkIdle(): void {
+    if (!this.idle.due()) return;
+    this.reset();
+    this.set("ready");
+  }
+
+  /** Back to the start screen: nothing playing, rest pose. */
+  private reset(): void {
+    this.takes.cancelRecording();
+    this.takes.clear();
+    this.viewer.unload();
+  }
+}

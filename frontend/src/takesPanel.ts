@@ -1,0 +1,333 @@
+/**
+ * The Speak and Takes views: record or upload speech, style and gamma, the job's progress,
+ * the result (automatic gamma, re-run, downloads) and the history of takes.
+ */
+import { ApiError } from "./api";
+import { el, errorText, type ShowMessage } from "./dom";
+import { mergeTake, renderTakeList } from "./history";
+import { parseMotion, type Motion } from "./motionJson";
+import { followTake, STAGE_LABELS, STAGES, stageStates, type ProgressUpdate } from "./progress";
+import { Recorder, type Recording } from "./recorder";
+import { canonicalSkeleton } from "./skeleton";
+import { createTake, deleteTake, fetchTake, fetchTakeAudio, fetchTakeMotion, fetchTakes, takeUrl, type Take, type TakeRequest } from "./takesApi";
+import type { Timeline } from "./timeline";
+import { takeSpans } from "./timeline";
+import { AUDIO_ACCEPT, uploadProblem } from "./upload";
+import type { Viewer } from "./viewer";
+import { formatTime } from "./sampleList";
+
+export const STYLE_EXAMPLES = ["happy", "excited", "like a confident teacher", "tired", "angry", "shy", "like an old man", "theatrical"];
+
+export const takeKey = (id: string): string => `take:${id}`;
+
+/** Wait for the audio element to know its duration (or give up after `ms`). */
+function metadata(audio: HTMLAudioElement, ms = 5000): Promise<void> {
+  if (audio.readyState >= HTMLMediaElement.HAVE_METADATA) return Promise.resolve();
+  return new Promise((resolve, reject) => {
+    const timer = window.setTimeout(resolve, ms);
+    audio.addEventListener("loadedmetadata", () => (window.clearTimeout(timer), resolve()), { once: true });
+    audio.addEventListener("error", () => (window.clearTimeout(timer), reject(new Error("the browser could not read the take's audio"))), { once: true });
+  });
+}
+
+export class TakesPanel {
+  private takes: Take[] = [];
+  /** The take on the stage. */
+  current: Take | null = null;
+  private audioUrl: string | null = null;
+  private readonly recorder: Recorder;
+  private job: AbortController | null = null;
+  private levelRaf = 0;
+  readonly audio: HTMLAudioElement;
+  /** Called on every progress update of the running job, and with null when it ends. */
+  onProgress: ((update: ProgressUpdate | null) => void) | null = null;
+  /** Called when a take's first frame is on the way (after the motion and audio arrived). */
+  onTakeShown: ((take: Take) => void) | null = null;
+  private readonly ui = {
+    record: el<HTMLButtonElement>("record"),
+    recordLabel: el<HTMLSpanElement>("record-label"),
+    audioInput: el<HTMLInputElement>("audio-input"),
+    style: el<HTMLInputElement>("style"),
+    chips: el<HTMLDivElement>("style-chips"),
+    transcript: el<HTMLTextAreaElement>("transcript"),
+    progress: el<HTMLElement>("progress"),
+    progressFill: el<HTMLDivElement>("progress-fill"),
+    progressLabel: el<HTMLSpanElement>("progress-label"),
+    stages: el<HTMLOListElement>("progress-stages"),
+    result: el<HTMLElement>("result"),
+    gammaAuto: el<HTMLSpanElement>("gamma-auto"),
+    gamma: el<HTMLInputElement>("gamma"),
+    gammaValue: el<HTMLOutputElement>("gamma-value"),
+    rerun: el<HTMLButtonElement>("rerun"),
+    downloadBvh: el<HTMLAnchorElement>("download-bvh"),
+    downloadJson: el<HTMLAnchorElement>("download-json"),
+    takeList: el<HTMLUListElement>("take-list"),
+    takeCount: el<HTMLSpanElement>("take-count"),
+  };
+
+  constructor(
+    private readonly viewer: Viewer,
+    private readonly timeline: Timeline,
+    private readonly showMessage: ShowMessage,
+    private readonly nextToken: () => () => boolean,
+    maxRecordSeconds = 60,
+  ) {
+    this.audio = el<HTMLAudioElement>("take-audio");
+    this.recorder = new Recorder(maxRecordSeconds);
+    const ui = this.ui;
+    ui.audioInput.accept = AUDIO_ACCEPT;
+    ui.audioInput.addEventListener("change", () => {
+      const file = ui.audioInput.files?.[0];
+      if (file) void this.upload(file);
+      ui.audioInput.value = "";
+    });
+    ui.record.disabled = !Recorder.supported;
+    if (!Recorder.supported) ui.recordLabel.textContent = "No microphone";
+    ui.record.addEventListener("click", () => void this.toggleRecording());
+    for (const text of STYLE_EXAMPLES) {
+      const chip = document.createElement("button");
+      chip.type = "button";
+      chip.className = "chip";
+      chip.textContent = text;
+      chip.addEventListener("click", () => {
+        ui.style.value = text;
+        ui.style.focus();
+      });
+      ui.chips.appendChild(chip);
+    }
+    const stageFrag = document.createDocumentFragment();
+    for (const s of STAGES) {
+      const li = document.createElement("li");
+      li.dataset.stage = s;
+      li.dataset.state = "pending";
+      li.textContent = STAGE_LABELS[s];
+      stageFrag.appendChild(li);
+    }
+    ui.stages.replaceChildren(stageFrag);
+    ui.gamma.addEventListener("input", () => (ui.gammaValue.textContent = Number(ui.gamma.value).toFixed(2)));
+    ui.rerun.addEventListener("click", () => void this.rerun());
+    ui.takeList.addEventListener("click", (ev) => {
+      const target = ev.target as HTMLElement;
+      const del = target.closest<HTMLButtonElement>("button.take-delete");
+      if (del?.dataset.id) return void this.remove(del.dataset.id);
+      const open = target.closest<HTMLButtonElement>("button.take");
+      if (open?.dataset.id) void this.open(open.dataset.id);
+    });
+    this.viewer.transport.onPlayError = () => this.showMessage("Press play (or Space) to hear the take", "info");
+  }
+
+  get busy(): boolean {
+    return this.job !== null;
+  }
+
+  get recording(): boolean {
+    return this.recorder.recording;
+  }
+
+  // ---- history ---------------------------------------------------------------------------
+
+  async refresh(): Promise<void> {
+    try {
+      this.takes = await fetchTakes();
+    } catch (e) {
+      if (!(e instanceof ApiError && e.status === 404)) this.showMessage(`Could not list the takes: ${errorText(e)}`);
+    }
+    this.renderList();
+    this.ui.takeList.dataset.loaded = "true";
+  }
+
+  renderList(): void {
+    renderTakeList(this.ui.takeList, this.takes, this.current?.id ?? null);
+    this.ui.takeCount.textContent = this.takes.length ? String(this.takes.length) : "";
+  }
+
+  private async remove(id: string): Promise<void> {
+    try {
+      await deleteTake(id);
+      this.takes = this.takes.filter((t) => t.id !== id);
+      if (this.current?.id === id) this.clear();
+      this.renderList();
+    } catch (e) {
+      this.showMessage(`Could not delete the take: ${errorText(e)}`);
+    }
+  }
+
+  // ---- input -----------------------------------------------------------------------------
+
+  async toggleRecording(): Promise<void> {
+    if (this.recorder.recording) return this.recorder.stop();
+    if (this.busy) return this.showMessage("A take is still being made", "info");
+    let done: Promise<Recording>;
+    try {
+      ({ done } = await this.recorder.start());
+    } catch (e) {
+      return this.showMessage(`Could not record: ${errorText(e)}`);
+    }
+    this.ui.record.setAttribute("aria-pressed", "true");
+    this.ui.record.classList.add("recording");
+    const meter = () => {
+      this.ui.record.style.setProperty("--level", this.recorder.level().toFixed(3));
+      this.ui.recordLabel.textContent = `Stop · ${formatTime(this.recorder.elapsed)}`;
+      if (this.recorder.recording) this.levelRaf = requestAnimationFrame(meter);
+    };
+    meter();
+    try {
+      const rec = await done;
+      await this.submit({ audio: rec.blob, filename: rec.filename });
+    } catch (e) {
+      this.showMessage(`Recording failed: ${errorText(e)}`);
+    } finally {
+      cancelAnimationFrame(this.levelRaf);
+      this.ui.record.setAttribute("aria-pressed", "false");
+      this.ui.record.classList.remove("recording");
+      this.ui.record.style.setProperty("--level", "0");
+      this.ui.recordLabel.textContent = "Record";
+    }
+  }
+
+  /** Throw a running recording away (kiosk reset). */
+  cancelRecording(): void {
+    this.recorder.cancel();
+  }
+
+  async upload(file: File): Promise<Take | null> {
+    const problem = uploadProblem(file);
+    if (problem) {
+      this.showMessage(problem);
+      return null;
+    }
+    return this.submit({ audio: file, filename: file.name });
+  }
+
+  /** POST the speech with the panel's style, transcript (and gamma, for a re-run) and follow the job; plays the take when done. */
+  async submit(req: Omit<TakeRequest, "style" | "transcript"> & { style?: string; transcript?: string }): Promise<Take | null> {
+    if (this.busy) {
+      this.showMessage("A take is still being made", "info");
+      return null;
+    }
+    const job = new AbortController();
+    this.job = job;
+    this.showProgress({ status: "queued", stage: null, fraction: 0, stageFraction: null });
+    try {
+      const take = await createTake({ ...req, style: req.style ?? this.ui.style.value, transcript: req.transcript ?? this.ui.transcript.value });
+      this.takes = mergeTake(this.takes, take);
+      this.renderList();
+      const final = await followTake(take.id, { onProgress: (p) => this.showProgress(p) }, job.signal);
+      this.takes = mergeTake(this.takes, final);
+      this.renderList();
+      if (final.status === "failed") throw new Error(final.error ?? "the take failed");
+      if (final.status !== "done") throw new Error(`the take is still ${final.status}`);
+      this.showProgress({ status: "done", stage: "save", fraction: 1, stageFraction: 1 });
+      await this.show(final);
+      return final;
+    } catch (e) {
+      if (!job.signal.aborted) this.showMessage(`Could not make the take: ${errorText(e)}`);
+      this.ui.progress.dataset.state = "failed";
+      return null;
+    } finally {
+      if (this.job === job) this.job = null;
+      this.onProgress?.(null);
+    }
+  }
+
+  /** Stop following the running job (the server finishes it; it lands in the history). */
+  abandon(): void {
+    this.job?.abort();
+    this.job = null;
+  }
+
+  private showProgress(p: ProgressUpdate): void {
+    const ui = this.ui;
+    ui.progress.hidden = false;
+    ui.progress.dataset.state = p.status;
+    ui.progressFill.style.width = `${(p.fraction * 100).toFixed(1)}%`;
+    ui.progress.setAttribute("aria-valuenow", String(Math.round(p.fraction * 100)));
+    const states = stageStates(p.stage, p.status === "done");
+    for (const li of ui.stages.querySelectorAll<HTMLLIElement>("li")) li.dataset.state = states[li.dataset.stage as keyof typeof states] ?? "pending";
+    ui.progressLabel.textContent =
+      p.status === "done" ? "Done" : p.status === "queued" || !p.stage ? "Waiting…" : `${STAGE_LABELS[p.stage]}… ${Math.round(p.fraction * 100)}%`;
+    this.onProgress?.(p);
+  }
+
+  // ---- showing a take --------------------------------------------------------------------
+
+  /** Open a take of the history (or a `#take=` link). */
+  async open(id: string): Promise<void> {
+    try {
+      const take = await fetchTake(id);
+      if (take.status !== "done") return this.showMessage(`That take is ${take.status}`, "info");
+      await this.show(take);
+    } catch (e) {
+      this.showMessage(`Could not open the take: ${errorText(e)}`);
+    }
+  }
+
+  private async show(take: Take): Promise<void> {
+    const current = this.nextToken();
+    this.viewer.status(`Loading ${take.filename}…`);
+    const [doc, audio] = await Promise.all([fetchTakeMotion(take.id), fetchTakeAudio(take.id)]);
+    if (!current()) return;
+    const motion: Motion = parseMotion(doc, canonicalSkeleton);
+    if (this.audioUrl) URL.revokeObjectURL(this.audioUrl);
+    this.audioUrl = URL.createObjectURL(audio);
+    this.audio.src = this.audioUrl;
+    await metadata(this.audio);
+    if (!current()) return;
+    this.current = take;
+    this.viewer.load(motion, takeKey(take.id), take.filename, { audio: this.audio });
+    this.timeline.set(Math.max(motion.duration, Number.isFinite(this.audio.duration) ? this.audio.duration : 0), takeSpans(motion.words, motion.segments));
+    this.showResult(take, motion);
+    this.renderList();
+    history.replaceState(null, "", `${location.pathname}${location.search}#take=${encodeURIComponent(take.id)}`);
+    this.onTakeShown?.(take);
+  }
+
+  private showResult(take: Take, motion: Motion): void {
+    const ui = this.ui;
+    const gamma = motion.gamma ?? take.gamma;
+    ui.result.hidden = false;
+    ui.result.dataset.takeId = take.id;
+    ui.gammaAuto.textContent =
+      gamma === null ? "γ —" : take.gammaRequested === null ? `automatic γ ${gamma.toFixed(2)}` : `γ ${gamma.toFixed(2)} (chosen)`;
+    ui.gammaAuto.title = take.invertedPrompt ? `style “${take.style}”, pushed away from “${take.invertedPrompt}”` : "";
+    ui.gamma.value = String(gamma ?? 0);
+    ui.gammaValue.textContent = Number(ui.gamma.value).toFixed(2);
+    const base = take.filename.replace(/\.[^.]+$/, "") || take.id;
+    ui.downloadBvh.href = takeUrl(take.id, "/bvh");
+    ui.downloadBvh.download = `${base}.bvh`;
+    ui.downloadJson.href = takeUrl(take.id, "/motion");
+    ui.downloadJson.download = `${base}.json`;
+  }
+
+  /** Make the current take again with the slider's gamma (same speech, style, transcript and seed). */
+  private async rerun(): Promise<void> {
+    const take = this.current;
+    if (!take) return;
+    try {
+      const audio = await fetchTakeAudio(take.id);
+      await this.submit({
+        audio,
+        filename: take.filename.replace(/\.[^.]+$/, "") + ".wav",
+        style: take.style,
+        transcript: take.transcript ?? "",
+        gamma: Number(this.ui.gamma.value),
+        seed: take.seed,
+      });
+    } catch (e) {
+      this.showMessage(`Could not re-run: ${errorText(e)}`);
+    }
+  }
+
+  /** Nothing on the stage from the takes any more. */
+  clear(): void {
+    this.current = null;
+    this.audio.pause();
+    this.audio.removeAttribute("src");
+    this.audio.load();
+    if (this.audioUrl) URL.revokeObjectURL(this.audioUrl);
+    this.audioUrl = null;
+    this.ui.result.hidden = true;
+    this.ui.progress.hidden = true;
+    this.timeline.clear();
+  }
+}
