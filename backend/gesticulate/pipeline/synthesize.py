@@ -132,7 +132,7 @@ class Synthesizer:
         # Recognition runs in worker processes; the features are computed meanwhile in this one.
         _report(progress, "transcribe", 0.0)
         with ThreadPoolExecutor(max_workers=1) as pool:
-            words_job = pool.submit(self._transcribe, audio, req.transcript)
+            words_job = pool.submit(self.transcribe, audio, req.transcript)
             feats = audio_features(audio.samples, audio.sample_rate, FPS, n_frames)
             words = words_job.result()
         timings["transcribe"] = _lap(clock)
@@ -175,7 +175,7 @@ class Synthesizer:
         kept = [c.placement for c in clips]
         return SynthesisResult(motion, words, kept, choice.gamma, choice.inverted_prompt, timings, audio, req)
 
-    def _transcribe(self, audio: DecodedAudio, transcript: str | None) -> list[Word]:
+    def transcribe(self, audio: DecodedAudio, transcript: str | None) -> list[Word]:
         if transcript:
             words = align(audio.samples, audio.sample_rate, transcript)
         else:
