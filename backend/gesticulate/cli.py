@@ -13,10 +13,19 @@ from gesticulate.paths import default_data_root
 def _cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
-    from gesticulate.server.app import Settings, create_app
+    from gesticulate.server.app import ModelLoadError, create_app
+    from gesticulate.server.settings import Settings
 
-    settings = Settings(data_root=Path(args.data)) if args.data else Settings()
-    uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="info")
+    # Precedence: defaults < GESTICULATE_* environment variables < these flags (see docs/RELIABILITY.md).
+    settings = Settings.from_env(data_root=Path(args.data) if args.data else None,
+                                 home=Path(args.home) if args.home else None, workers=args.workers)
+    try:
+        app = create_app(settings)
+    except ModelLoadError as err:
+        print(f"gesticulate: cannot start the server: {err}", file=sys.stderr)
+        return 2
+    print(f"gesticulate: takes are kept in {settings.home}", file=sys.stderr)
+    uvicorn.run(app, host=args.host, port=args.port, log_level="info")
     return 0
 
 
@@ -153,6 +162,8 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--host", default="127.0.0.1")
     serve.add_argument("--port", type=int, default=8000)
     serve.add_argument("--data", help="motion data folder for the viewer's samples (default: ../shared/data)")
+    serve.add_argument("--home", help="folder for the takes (default: $GESTICULATE_HOME or ~/.local/share/gesticulate)")
+    serve.add_argument("--workers", type=int, help="takes made at the same time (default: $GESTICULATE_WORKERS or 2)")
     serve.set_defaults(func=_cmd_serve)
 
     synth = sub.add_parser("synth", help="speech in, gestures out: a BVH (and the motion JSON) for an audio file")

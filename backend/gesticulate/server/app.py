@@ -1,15 +1,20 @@
-"""FastAPI application: the motion viewer's API and the built frontend."""
+"""FastAPI application: the motion viewer's API, the takes API and the built frontend."""
 
 from __future__ import annotations
 
+import logging
 from collections import OrderedDict
-from dataclasses import dataclass, field
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Any
 
-from fastapi import FastAPI, HTTPException, UploadFile
-from fastapi.responses import HTMLResponse
+from fastapi import FastAPI, HTTPException, Request, UploadFile
+from fastapi.middleware.cors import CORSMiddleware
+from fastapi.responses import HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
+from starlette.datastructures import MutableHeaders
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from gesticulate import __version__
 from gesticulate.formats.bvh import BvhError
@@ -17,17 +22,37 @@ from gesticulate.formats.motion_json import motion_to_json
 from gesticulate.importers.catalog import Take, find_takes
 from gesticulate.importers.detect import import_bvh_text
 from gesticulate.library.store import GestureLibrary, load_library
-from gesticulate.paths import FRONTEND_DIST, MODELS_DIR, default_data_root
+from gesticulate.server.limits import RateLimiter
+from gesticulate.server.models import ModelLoadError, load_synthesizer
+from gesticulate.server.schemas import Health
+from gesticulate.server.settings import Settings
+from gesticulate.server.store import TakeStore
+from gesticulate.server.takes_routes import takes_router
+from gesticulate.server.worker import TakePool
+
+__all__ = ["ModelLoadError", "Settings", "create_app"]
 
 MAX_BVH_BYTES = 32 * 1024 * 1024
+log = logging.getLogger("gesticulate.server")
 
 
-@dataclass
-class Settings:
-    data_root: Path = field(default_factory=default_data_root)
-    frontend_dist: Path = FRONTEND_DIST
-    library_dir: Path = MODELS_DIR / "library"
-    motion_cache_size: int = 32
+class NoSniff:
+    """Every answer says `X-Content-Type-Options: nosniff`, so a browser never runs a file as another type."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+
+        async def send_with_header(message: Message) -> None:
+            if message["type"] == "http.response.start":
+                MutableHeaders(scope=message).setdefault("X-Content-Type-Options", "nosniff")
+            await send(message)
+
+        await self.app(scope, receive, send_with_header)
 
 
 class MotionCache:
@@ -50,17 +75,47 @@ class MotionCache:
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
+    """The app; loads one Synthesizer per worker first (`ModelLoadError` names a missing or corrupt model file)."""
     settings = settings or Settings()
-    app = FastAPI(title="Gesticulate", version=__version__, description="Speech in, 3D gestures out.")
+    synthesizers = [load_synthesizer(settings.models_dir, settings.onnx_threads) for _ in range(settings.workers)]
+    store = TakeStore(settings.home)
+    failed = store.recover()
+    if failed:
+        log.warning("%d take(s) were being made when the server last stopped; marked failed", failed)
+    pool = TakePool(store, synthesizers, settings.queue_size, settings.max_seconds)
+
+    @asynccontextmanager
+    async def lifespan(_: FastAPI) -> AsyncIterator[None]:
+        pool.start()
+        try:
+            yield
+        finally:
+            pool.stop()
+            store.close()
+
+    app = FastAPI(title="Gesticulate", version=__version__, description="Speech in, 3D gestures out.", lifespan=lifespan)
+    app.state.settings = settings
+    app.add_middleware(NoSniff)
+    if settings.cors_origins:
+        app.add_middleware(CORSMiddleware, allow_origins=list(settings.cors_origins), allow_methods=["GET", "POST", "DELETE"],
+                           allow_headers=["*"], expose_headers=["Retry-After"])
+
+    @app.exception_handler(Exception)
+    async def internal_error(_: Request, err: Exception) -> JSONResponse:
+        log.error("unhandled error", exc_info=err)
+        return JSONResponse({"detail": "internal server error (see the server log)"}, status_code=500)
+
+    app.include_router(takes_router(settings, store, pool, RateLimiter(settings.rate_limit, settings.rate_window_s)))
     takes = {t.id: t for t in find_takes(settings.data_root)}
     cache = MotionCache(settings.motion_cache_size)
     library: GestureLibrary | None = (
         load_library(settings.library_dir) if (settings.library_dir / "manifest.json").is_file() else None
     )
 
-    @app.get("/api/health")
-    def health() -> dict[str, str]:
-        return {"status": "ok", "version": __version__}
+    @app.get("/api/health", response_model=Health)
+    async def health() -> dict[str, Any]:
+        """Answers at once, also while every worker is busy (it runs on the event loop and only reads counters)."""
+        return {"status": "ok", "version": __version__, "queue": pool.state()}
 
     @app.get("/api/samples")
     def samples() -> list[dict[str, Any]]:

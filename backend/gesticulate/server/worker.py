@@ -1,0 +1,190 @@
+"""The bounded pool that makes takes: worker threads off the event loop, each with its own Synthesizer.
+
+onnxruntime and the recognition subprocesses release the GIL, so threads make takes side by side
+while the event loop keeps answering. Admission is bounded: at most ``workers + queue_size`` takes
+in flight; beyond that the caller answers 503.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+from gesticulate.audio.decode import AudioDecodeError, decode_audio
+from gesticulate.pipeline import STAGE_WEIGHTS, STAGES, SynthesisError, SynthesisRequest, Synthesizer
+from gesticulate.server.store import AUDIO_FILE, TakeStore, utc_now
+
+log = logging.getLogger("gesticulate.server")
+
+TAKE_STAGES = (*STAGES, "save")
+# Saving is quick; it gets a sliver of the bar so that 100 % means the files are in place.
+_SAVE_SHARE = 0.02
+
+
+def overall_fraction(stage: str, stage_fraction: float) -> float:
+    """The whole take's fraction done when `stage` is `stage_fraction` done."""
+    if stage == "save":
+        return 1.0 - _SAVE_SHARE + _SAVE_SHARE * stage_fraction
+    done = sum(STAGE_WEIGHTS[s] for s in STAGES[: STAGES.index(stage)])
+    return min(1.0, done + STAGE_WEIGHTS[stage] * stage_fraction) * (1.0 - _SAVE_SHARE)
+
+
+@dataclass
+class Progress:
+    status: str
+    stage: str
+    stage_fraction: float = 0.0
+    fraction: float = 0.0
+
+    def event(self) -> dict[str, Any]:
+        return {"status": self.status, "stage": self.stage, "fraction": round(self.fraction, 4),
+                "stage_fraction": round(self.stage_fraction, 4)}
+
+
+@dataclass
+class _Job:
+    take_id: str
+    request: SynthesisRequest
+    timings: dict[str, float]
+
+
+@dataclass
+class TakePool:
+    store: TakeStore
+    synthesizers: list[Synthesizer]
+    queue_size: int
+    max_seconds: float
+    _lock: threading.Condition = field(default_factory=threading.Condition)
+    _queue: deque[_Job] = field(default_factory=deque)
+    _live: dict[str, Progress] = field(default_factory=dict)  # every take admitted and not yet finished
+    _running: int = 0
+    _recent_s: deque[float] = field(default_factory=lambda: deque(maxlen=16))
+    _threads: list[threading.Thread] = field(default_factory=list)
+    _stopping: bool = False
+
+    @property
+    def capacity(self) -> int:
+        return len(self.synthesizers) + self.queue_size
+
+    def state(self) -> dict[str, int]:
+        with self._lock:
+            return {"running": self._running, "queued": len(self._live) - self._running, "capacity": self.capacity}
+
+    def progress(self, take_id: str) -> Progress | None:
+        with self._lock:
+            p = self._live.get(take_id)
+            return None if p is None else Progress(p.status, p.stage, p.stage_fraction, p.fraction)
+
+    def retry_after(self) -> int:
+        """Seconds until a slot is likely free: a recent take's run time over the workers."""
+        with self._lock:
+            typical = sorted(self._recent_s)[len(self._recent_s) // 2] if self._recent_s else 10.0
+        return max(1, math.ceil(typical / len(self.synthesizers)))
+
+    def reserve(self, take_id: str) -> bool:
+        """Hold a place for a take about to be saved; False when the pool is full."""
+        with self._lock:
+            if self._stopping or len(self._live) >= self.capacity:
+                return False
+            self._live[take_id] = Progress("queued", "decode", 1.0, overall_fraction("decode", 1.0))
+            return True
+
+    def is_full(self) -> bool:
+        with self._lock:
+            return len(self._live) >= self.capacity
+
+    def release(self, take_id: str) -> None:
+        """Give back a reservation whose take was never saved."""
+        with self._lock:
+            self._live.pop(take_id, None)
+
+    def submit(self, take_id: str, request: SynthesisRequest, timings: dict[str, float]) -> None:
+        with self._lock:
+            self._queue.append(_Job(take_id, request, timings))
+            self._lock.notify()
+
+    def cancel_queued(self, take_id: str) -> bool:
+        """Drop a take that waits (not yet running); False if it is not waiting."""
+        with self._lock:
+            for job in self._queue:
+                if job.take_id == take_id:
+                    self._queue.remove(job)
+                    del self._live[take_id]
+                    return True
+            return False
+
+    def start(self) -> None:
+        for i, synth in enumerate(self.synthesizers):
+            t = threading.Thread(target=self._work, args=(synth,), name=f"take-worker-{i}", daemon=True)
+            t.start()
+            self._threads.append(t)
+
+    def stop(self, timeout: float = 5.0) -> None:
+        """Stop taking jobs; a take still running past `timeout` is marked failed at the next start-up."""
+        with self._lock:
+            self._stopping = True
+            self._lock.notify_all()
+        deadline = time.monotonic() + timeout
+        for t in self._threads:
+            t.join(max(0.0, deadline - time.monotonic()))
+
+    def _next(self) -> _Job | None:
+        with self._lock:
+            while not self._queue and not self._stopping:
+                self._lock.wait()
+            if self._stopping:
+                return None
+            job = self._queue.popleft()
+            self._running += 1
+            self._live[job.take_id] = Progress("running", "transcribe")
+            return job
+
+    def _work(self, synth: Synthesizer) -> None:
+        while (job := self._next()) is not None:
+            t0 = time.perf_counter()
+            try:
+                self._make(synth, job)
+            finally:
+                with self._lock:
+                    self._running -= 1
+                    self._live.pop(job.take_id, None)
+                    self._recent_s.append(time.perf_counter() - t0)
+
+    def _report(self, take_id: str, stage: str, fraction: float) -> None:
+        with self._lock:
+            p = self._live.get(take_id)
+            if p is not None:
+                p.stage, p.stage_fraction, p.fraction = stage, fraction, overall_fraction(stage, fraction)
+
+    def _make(self, synth: Synthesizer, job: _Job) -> None:
+        take_id = job.take_id
+        if self.store.update(take_id, status="running", stage="transcribe") is None:
+            return
+        try:
+            audio = decode_audio(self.store.file(take_id, AUDIO_FILE), max_seconds=self.max_seconds + 1.0)
+            result = synth.synthesize(audio, job.request, lambda s, f: self._report(take_id, s, f), job.timings)
+            self._report(take_id, "save", 0.0)
+            t_save = time.perf_counter()
+            doc = result.document()
+            doc["meta"] = {**doc.get("meta", {}), "take": take_id}
+            timings = {**result.timings, "save": 0.0}
+            bvh = result.bvh()
+            timings["save"] = round(time.perf_counter() - t_save, 4)
+            self.store.finish(
+                take_id, doc, bvh, stage="save", progress=1.0, frames=result.motion.num_frames, fps=result.motion.fps,
+                gamma=result.gamma, inverted_prompt=result.inverted_prompt, style=result.request.style,
+                words=len(result.words), segments=len(result.placements), timings=timings, error=None,
+            )
+        except (SynthesisError, AudioDecodeError) as err:  # their messages are meant for the user
+            self.store.update(take_id, status="failed", error=str(err), finished=utc_now())
+        except Exception:
+            log.exception("take %s failed", take_id)
+            error = "the take could not be made (an internal error; see the server log)"
+            self.store.update(take_id, status="failed", error=error, finished=utc_now())
+
+
