@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from fastapi import FastAPI, HTTPException, Request, UploadFile
+from fastapi.exceptions import RequestValidationError
 from fastapi.middleware.cors import CORSMiddleware
 from fastapi.responses import HTMLResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
@@ -23,8 +24,8 @@ from gesticulate.importers.catalog import Take, find_takes
 from gesticulate.importers.detect import import_bvh_text
 from gesticulate.library.store import GestureLibrary, load_library
 from gesticulate.server.limits import RateLimiter
-from gesticulate.server.models import ModelLoadError, load_synthesizer
-from gesticulate.server.schemas import Health
+from gesticulate.server.models import ModelLoadError, load_synthesizer, warm_up
+from gesticulate.server.schemas import Health, errors
 from gesticulate.server.settings import Settings
 from gesticulate.server.store import TakeStore
 from gesticulate.server.takes_routes import takes_router
@@ -78,6 +79,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     """The app; loads one Synthesizer per worker first (`ModelLoadError` names a missing or corrupt model file)."""
     settings = settings or Settings()
     synthesizers = [load_synthesizer(settings.models_dir, settings.onnx_threads) for _ in range(settings.workers)]
+    warm_up(synthesizers[0], settings.models_dir)
     store = TakeStore(settings.home)
     failed = store.recover()
     if failed:
@@ -99,6 +101,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=list(settings.cors_origins), allow_methods=["GET", "POST", "DELETE"],
                            allow_headers=["*"], expose_headers=["Retry-After"])
+
+    @app.exception_handler(RequestValidationError)
+    async def invalid_request(_: Request, err: RequestValidationError) -> JSONResponse:
+        """FastAPI's own checks (e.g. a missing upload field) answer like ours: `detail` is one readable string."""
+        parts = [f"{'.'.join(str(p) for p in e.get('loc', ())[1:]) or 'request'}: {e.get('msg', 'invalid')}"
+                 for e in err.errors()]
+        return JSONResponse({"detail": "; ".join(parts) or "invalid request"}, status_code=422)
 
     @app.exception_handler(Exception)
     async def internal_error(_: Request, err: Exception) -> JSONResponse:
@@ -126,7 +135,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             for t in takes.values()
         ]
 
-    @app.get("/api/samples/{sample_id}/motion")
+    @app.get("/api/samples/{sample_id}/motion", responses=errors(404))
     def sample_motion(sample_id: str) -> dict[str, Any]:
         take = takes.get(sample_id)
         if take is None:
@@ -145,7 +154,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             for u in library.units
         ]
 
-    @app.get("/api/library/{unit_id}")
+    @app.get("/api/library/{unit_id}", responses=errors(404))
     def library_unit_motion(unit_id: str) -> dict[str, Any]:
         """One unit's motion as motion JSON (its text in ``meta``)."""
         if library is None:
@@ -158,7 +167,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         doc["meta"].update({"id": unit.id, "description": unit.description, "source": unit.source})
         return doc
 
-    @app.post("/api/import/bvh")
+    @app.post("/api/import/bvh", responses=errors(400, 413, 422))
     async def import_bvh(file: UploadFile) -> dict[str, Any]:
         """Retarget an uploaded BVH (canonical, Mixamo, BEAT, MOCCA or Bandai rig)."""
         data = await file.read(MAX_BVH_BYTES + 1)

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
 
-from gesticulate.pipeline import Synthesizer
+from gesticulate.audio.decode import DEFAULT_SAMPLE_RATE, DecodedAudio
+from gesticulate.pipeline import SynthesisRequest, Synthesizer
 
 
 class ModelLoadError(RuntimeError):
@@ -21,11 +23,30 @@ def load_synthesizer(models_dir: Path, threads: int) -> Synthesizer:
         raise ModelLoadError(_diagnose(models_dir, err)) from None
 
 
+def warm_up(synthesizer: Synthesizer, models_dir: Path) -> None:
+    """Make one short take in this thread before any worker starts.
+
+    It proves the models run, not just load, and it does the lazy first imports (librosa parses its
+    stubs with `ast` on first use, which is not thread-safe in CPython 3.11: two workers doing it at
+    once crashed a take with SystemError).
+    """
+    silence = DecodedAudio(np.zeros(DEFAULT_SAMPLE_RATE, np.float32), DEFAULT_SAMPLE_RATE, "wav", "pcm_s16le",
+                           DEFAULT_SAMPLE_RATE, 1)
+    try:
+        synthesizer.synthesize(silence, SynthesisRequest(style="calm"))
+    except Exception as err:
+        raise ModelLoadError(f"the models in {models_dir} load but do not run: {type(err).__name__}: {err}") from None
+
+
 def _diagnose(models_dir: Path, err: Exception) -> str:
     """Say which model file is missing or unreadable (the loaders' own errors often do not)."""
     hint = "reinstall or re-export the models"
     if isinstance(err, FileNotFoundError) and err.filename:
         return f"model file missing: {err.filename} ({hint})"
+    # onnxruntime's NO_SUCHFILE is no FileNotFoundError, but its message has the path.
+    for named in re.findall(re.escape(str(models_dir)) + r"[^\s'\"]*", str(err)):
+        if not Path(named).exists():
+            return f"model file missing: {named} ({hint})"
     for path in sorted(p for p in models_dir.rglob("*") if p.is_file()):
         problem = _check_file(path)
         if problem:
