@@ -35,12 +35,15 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     from gesticulate.pipeline import SynthesisRequest, Synthesizer
     from gesticulate.pipeline.progress import TerminalProgress
 
+    speech = Path(args.speech)
+    if not speech.is_file():
+        raise FileNotFoundError(f"no such audio file: {speech}")
     seed_pose = import_motion(args.seed_pose) if args.seed_pose else None
     request = SynthesisRequest(args.style or "", args.transcript, args.gamma, args.seed, seed_pose, args.steps)
     synthesizer = Synthesizer.load(threads=args.threads)
     bar = TerminalProgress()
     try:
-        result = synthesizer.synthesize_file(Path(args.speech), request, bar, max_seconds=args.max_seconds)
+        result = synthesizer.synthesize_file(speech, request, bar, max_seconds=args.max_seconds)
     finally:
         bar.close()
     write_bvh(args.output, result.motion)
@@ -61,6 +64,19 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     report = run_bench(Path(args.speech) if args.speech else None, long_minutes=args.long_minutes, threads=args.threads)
     print(format_bench(report))
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
+def _cmd_eval_synthesis(args: argparse.Namespace) -> int:
+    from gesticulate.evaluation.placement import evaluate_placement, format_placement
+    from gesticulate.pipeline import Synthesizer
+
+    synthesizer = Synthesizer.load(threads=args.threads)
+    report = {"given": evaluate_placement(synthesizer), "recognised": evaluate_placement(synthesizer, recognise=True)}
+    print(format_placement(report["given"]))
+    print(format_placement(report["recognised"]))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
     return 0
@@ -256,6 +272,10 @@ def build_parser() -> argparse.ArgumentParser:
     evr.add_argument("--json", help="also write the figures to this JSON file")
     evr.add_argument("--asr", type=int, default=0, help="first transcribe this many held-out queries with pocketsphinx")
     evr.set_defaults(func=_cmd_eval_retrieval)
+    evs = eval_cmd.add_parser("synthesis", help="are retrieved gestures placed on their words? (novel sentences, unseen voice)")
+    evs.add_argument("--json", help="also write the figures to this JSON file")
+    evs.add_argument("--threads", type=int, default=2)
+    evs.set_defaults(func=_cmd_eval_synthesis)
     return parser
 
 
