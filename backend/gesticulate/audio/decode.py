@@ -3,6 +3,7 @@
 Everything runs in-process through PyAV (FFmpeg's libraries in the wheel), so no ffmpeg binary is
 needed. Errors a user can cause (not audio, no audio stream, corrupt or truncated data, too short,
 too long) raise `AudioDecodeError`, a `ValueError`, with a message that can be shown to them.
+The samples that come back are always finite and in [-1, 1].
 """
 
 from __future__ import annotations
@@ -22,6 +23,10 @@ MIN_SECONDS = 0.1
 _TRUNCATION_TOLERANCE_S = 0.5
 _TRUNCATION_TOLERANCE_FRACTION = 0.1
 _WAV_PLACEHOLDER_SIZE = 0x7FFF0000
+# Sample rates any real recording uses (8 kHz telephony to 768 kHz studio PCM), with slack below. A header
+# that claims 1 Hz would otherwise turn a small upload into gigabytes of 16 kHz samples.
+_MIN_SOURCE_RATE = 2000
+_MAX_SOURCE_RATE = 768000
 
 
 class AudioDecodeError(ValueError):
@@ -30,7 +35,7 @@ class AudioDecodeError(ValueError):
 
 @dataclass(frozen=True)
 class DecodedAudio:
-    samples: np.ndarray  # float32, mono, in [-1, 1] for integer sources
+    samples: np.ndarray  # float32, mono, finite, in [-1, 1]
     sample_rate: int
     container: str  # FFmpeg's demuxer name, e.g. "wav", "mp3", "ogg", "matroska,webm", "mov,mp4,m4a,3gp,3g2,mj2"
     codec: str  # e.g. "pcm_s16le", "mp3float", "opus", "aac"
@@ -71,7 +76,8 @@ def decode_audio(
         with path.open("rb") as f:
             declared_wav_s = _wav_declared_seconds(f)
     try:
-        container = av.open(source, mode="r")
+        # Tags are often not UTF-8 (Latin-1 ID3 in old MP3s): they must not make the audio unreadable.
+        container = av.open(source, mode="r", metadata_errors="replace")
     except av.FFmpegError as e:
         raise AudioDecodeError(f"not a recognised audio file, or it is corrupt or truncated ({_reason(e)})") from e
     with container:
@@ -88,9 +94,13 @@ def _decode_container(
     if not container.streams.audio:
         raise AudioDecodeError("the file has no audio stream")
     stream = container.streams.audio[0]
+    if stream.codec_context is None:  # FFmpeg has no decoder for it (or the header names no known codec)
+        raise AudioDecodeError("the audio is in a codec that cannot be decoded")
     codec = stream.codec_context.name
     source_rate = int(stream.codec_context.sample_rate or stream.sample_rate or 0)
     channels = int(stream.codec_context.channels or 0)
+    if source_rate:
+        _check_rate(source_rate)
     # Keep the source layout: we average the channels ourselves (FFmpeg's downmix weights depend on the layout).
     resampler = av.AudioResampler(format="fltp", rate=sample_rate)
     limit = None if max_seconds is None else int(np.ceil(max_seconds * sample_rate))
@@ -100,6 +110,7 @@ def _decode_container(
         for frame in container.decode(stream):
             channels = channels or len(frame.layout.channels)
             source_rate = source_rate or frame.sample_rate
+            _check_rate(frame.sample_rate)
             for out in resampler.resample(frame):
                 count += _append_mono(out, chunks)
             if limit is not None and count > limit:
@@ -115,6 +126,10 @@ def _decode_container(
     if limit is not None and count > limit:
         raise AudioDecodeError(f"the audio is longer than the allowed {max_seconds:g} s")
     samples = np.concatenate(chunks) if chunks else np.zeros(0, np.float32)
+    # Float codecs (float PCM, and the MP3/AAC decoders on damaged data) can put out any value.
+    if not np.all(np.isfinite(samples)):
+        raise AudioDecodeError("the audio data is corrupt (it holds samples that are not numbers)")
+    np.clip(samples, -1.0, 1.0, out=samples)
     decoded_s = len(samples) / sample_rate
     if decoded_s < min_seconds:
         if len(samples) == 0:
@@ -127,6 +142,13 @@ def _decode_container(
             f"the audio is truncated: its header says {declared_s:.2f} s but only {decoded_s:.2f} s could be decoded"
         )
     return DecodedAudio(samples, sample_rate, container.format.name, codec, source_rate, channels)
+
+
+def _check_rate(rate: int) -> None:
+    if not _MIN_SOURCE_RATE <= rate <= _MAX_SOURCE_RATE:
+        raise AudioDecodeError(
+            f"the audio claims a sample rate of {rate} Hz (expected {_MIN_SOURCE_RATE} to {_MAX_SOURCE_RATE} Hz): it is corrupt"
+        )
 
 
 def _append_mono(frame: av.AudioFrame, chunks: list[np.ndarray]) -> int:

@@ -3,6 +3,7 @@
 Reader: any channel order, 3 or 6 (or any subset of) channels per joint, ``End Site``
 blocks, CRLF or LF line ends, tabs or spaces. Position channels give the joint's
 translation directly (they replace its OFFSET, which is how Bandai's files are written).
+Anything else raises :class:`BvhError`; every number in a parsed file, and its frame rate, is finite.
 """
 
 from __future__ import annotations
@@ -30,6 +31,8 @@ Array = NDArray[np.float64]
 _ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
 _POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
 _KNOWN_CHANNELS = frozenset(_ROTATION_CHANNELS + _POSITION_CHANNELS)
+# Real rigs nest a few dozen joints deep; the bound keeps the recursive reader and writer off Python's stack limit.
+MAX_DEPTH = 256
 
 
 class BvhError(ValueError):
@@ -106,12 +109,18 @@ def _tokens(text: str) -> list[tuple[str, int]]:
     return out
 
 
+def _split_motion(text: str) -> tuple[str, str]:
+    """The HIERARCHY text and what follows the ``MOTION`` line (a line scan: a regex here is quadratic on blank lines)."""
+    lines = text.splitlines(keepends=True)
+    for i, line in enumerate(lines):
+        if line.strip() == "MOTION":
+            return "".join(lines[:i]), "".join(lines[i + 1 :])
+    raise BvhError("no MOTION section")
+
+
 def parse_bvh(text: str, name: str = "bvh") -> Bvh:
     """Parse BVH text; raises :class:`BvhError` with a line number on malformed input."""
-    parts = re.split(r"(?m)^\s*MOTION\s*$", text, maxsplit=1)
-    if len(parts) != 2:
-        raise BvhError("no MOTION section")
-    head, motion = parts
+    head, motion = _split_motion(text)
     toks = _tokens(head)
     pos = 0
 
@@ -143,10 +152,12 @@ def parse_bvh(text: str, name: str = "bvh") -> Bvh:
 
     take("HIERARCHY")
 
-    def joint_body(parent: int) -> None:
+    def joint_body(parent: int, depth: int) -> None:
         tok, line = take()
         if tok.upper() not in ("ROOT", "JOINT"):
             raise BvhError(f"line {line}: expected ROOT or JOINT, found {tok!r}")
+        if depth > MAX_DEPTH:
+            raise BvhError(f"line {line}: joints are nested more than {MAX_DEPTH} deep")
         jname, line = take()
         if jname in names:
             raise BvhError(f"line {line}: joint {jname!r} appears twice")
@@ -160,7 +171,8 @@ def parse_bvh(text: str, name: str = "bvh") -> Bvh:
         if pos < len(toks) and toks[pos][0].upper() == "CHANNELS":
             take()
             count_tok, line = take()
-            if not count_tok.isdigit() or int(count_tok) > 6:
+            # Matched, not converted: int() refuses '²' (which str.isdigit() accepts) and numbers of 4300+ digits.
+            if not re.fullmatch("0*[0-6]", count_tok):
                 raise BvhError(f"line {line}: bad channel count {count_tok!r}")
             chans = tuple(take()[0] for _ in range(int(count_tok)))
             unknown = [c for c in chans if c not in _KNOWN_CHANNELS]
@@ -175,7 +187,7 @@ def parse_bvh(text: str, name: str = "bvh") -> Bvh:
                 take()
                 return
             if tok.upper() == "JOINT":
-                joint_body(index)
+                joint_body(index, depth + 1)
             elif tok.upper() == "END":
                 take()
                 take("Site")
@@ -186,7 +198,7 @@ def parse_bvh(text: str, name: str = "bvh") -> Bvh:
             else:
                 raise BvhError(f"line {line}: unexpected {tok!r} in joint {jname!r}")
 
-    joint_body(-1)
+    joint_body(-1, 0)
     if pos != len(toks):
         raise BvhError(f"line {toks[pos][1]}: only one ROOT is supported, found more after it")
 
@@ -198,9 +210,13 @@ def parse_bvh(text: str, name: str = "bvh") -> Bvh:
         frame_time = float(body[4])
     except (IndexError, ValueError):
         raise BvhError("MOTION must start with 'Frames: N' and 'Frame Time: T'") from None
-    if n_frames < 0 or not (np.isfinite(frame_time) and frame_time > 0):
+    # A subnormal frame time is positive, yet its frame rate is infinite.
+    if n_frames < 0 or not (frame_time > 0 and np.isfinite(frame_time) and np.isfinite(1.0 / frame_time)):
         raise BvhError("frame count must be >= 0 and frame time > 0")
     n_channels = sum(len(c) for c in channels)
+    # Without channels no value bounds the frame count; each frame is still a line (an empty one).
+    if n_channels == 0 and n_frames > len(motion.splitlines()):
+        raise BvhError(f"expected {n_frames} frames, the file ends early")
     numbers = body[5:]
     if len(numbers) < n_frames * n_channels:
         raise BvhError(f"expected {n_frames} frames of {n_channels} values, the file ends early")
@@ -256,7 +272,7 @@ def format_bvh(motion: Motion, rotation_order: str = "ZXY", precision: int = 6) 
     # Channels are written in depth-first order, which is the order joints appear above.
     dfs = _depth_first(sk)
     euler = np.degrees(quat_to_euler(motion.rotations[:, dfs], order))
-    frame_values = np.concatenate([motion.root_positions, euler.reshape(motion.num_frames, -1)], axis=1)
+    frame_values = np.concatenate([motion.root_positions, euler.reshape(motion.num_frames, 3 * sk.num_joints)], axis=1)
     lines += ["MOTION", f"Frames: {motion.num_frames}", f"Frame Time: {1.0 / motion.fps:.8f}"]
     lines += [fmt(row) for row in frame_values]
     return "\n".join(lines) + "\n"
