@@ -129,7 +129,10 @@ def _decode_container(
     # Float codecs (float PCM, and the MP3/AAC decoders on damaged data) can put out any value.
     if not np.all(np.isfinite(samples)):
         raise AudioDecodeError("the audio data is corrupt (it holds samples that are not numbers)")
-    np.clip(samples, -1.0, 1.0, out=samples)
+    # A loud float source is scaled down to full scale rather than clipped: its peaks keep their shape.
+    peak = float(np.abs(samples).max()) if len(samples) else 0.0
+    if peak > 1.0:
+        samples /= peak
     decoded_s = len(samples) / sample_rate
     if decoded_s < min_seconds:
         if len(samples) == 0:
