@@ -1,11 +1,8 @@
-/** Shared by the e2e specs: paths and the viewer's test hook (`window.__gesticulate`). */
-import { dirname, resolve } from "node:path";
-import { fileURLToPath } from "node:url";
+/** Shared by the e2e specs: paths and the app's test hook (`window.__gesticulate`). */
 import { expect, type Page } from "@playwright/test";
 import type { ViewerState } from "../../frontend/src/testHook";
 
-export const repoRoot = resolve(dirname(fileURLToPath(import.meta.url)), "../..");
-export const imagesDir = resolve(repoRoot, "docs/images");
+export { imagesDir, repoRoot, speechWav } from "../paths";
 
 export type V3 = [number, number, number];
 
@@ -25,15 +22,79 @@ export async function joint(page: Page, name: string): Promise<V3> {
 
 export const dist = (a: V3, b: V3): number => Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
 
-/** Open the viewer, collecting page errors; resolves once the sample list is in. */
-export async function openViewer(page: Page): Promise<string[]> {
+/** Collect page errors and console errors from now on. */
+export function collectErrors(page: Page): string[] {
   const errors: string[] = [];
   page.on("pageerror", (e) => errors.push(`pageerror: ${e.message}`));
   page.on("console", (m) => {
     if (m.type() === "error") errors.push(`console: ${m.text()}`);
   });
-  await page.goto("/");
+  return errors;
+}
+
+/** Open the app, collecting page errors; resolves once the sample list is in. */
+export async function openViewer(page: Page, path = "/"): Promise<string[]> {
+  const errors = collectErrors(page);
+  await page.goto(path);
   await expect(page.locator("#sample-list")).toHaveAttribute("data-loaded", "true");
   await expect(page.locator("#server-status")).toHaveAttribute("data-ok", "true");
   return errors;
+}
+
+/** Wait until a take is on the stage (synthesis included: minutes on a slow machine). */
+export async function waitForTake(page: Page, timeout = 180_000): Promise<string> {
+  await expect.poll(async () => (await state(page)).takeId, { timeout, intervals: [500] }).not.toBeNull();
+  return (await state(page)).takeId as string;
+}
+
+export interface FrameSync {
+  /** Frames looked at. */
+  readonly frames: number;
+  /** max |animation time - audio.currentTime|, both read in the same animation frame, s. */
+  readonly maxInFrame: number;
+  /** The same, read at random moments between frames (includes the age of the frame on screen), s. */
+  readonly maxBetween: number;
+  readonly meanBetween: number;
+  /** Frames drawn per second meanwhile. */
+  readonly fps: number;
+}
+
+/**
+ * Watch playback for `ms`: in every animation frame (after the app drew its own, so both see
+ * one frame's clock) and at timer ticks between frames, compare the hook's animation time with
+ * the audio element's currentTime.
+ */
+export async function measureSync(page: Page, ms: number): Promise<FrameSync> {
+  return page.evaluate(async (duration) => {
+    const hook = window.__gesticulate;
+    if (!hook) throw new Error("no hook");
+    let frames = 0, maxInFrame = 0, maxBetween = 0, sumBetween = 0, ticks = 0;
+    const r0 = hook.state().renderCount;
+    const t0 = performance.now();
+    await new Promise<void>((resolve) => {
+      const onFrame = () => {
+        const s = hook.state();
+        if (s.audioTime !== null && !s.audioPaused) {
+          frames++;
+          maxInFrame = Math.max(maxInFrame, Math.abs(s.time - s.audioTime));
+        }
+        if (performance.now() - t0 < duration) requestAnimationFrame(onFrame);
+        else resolve();
+      };
+      requestAnimationFrame(onFrame);
+      const tick = () => {
+        const s = hook.state();
+        if (s.audioTime !== null && !s.audioPaused) {
+          const e = Math.abs(s.time - s.audioTime);
+          maxBetween = Math.max(maxBetween, e);
+          sumBetween += e;
+          ticks++;
+        }
+        if (performance.now() - t0 < duration) setTimeout(tick, 7 + Math.random() * 20);
+      };
+      setTimeout(tick, 5);
+    });
+    const fps = ((hook.state().renderCount - r0) * 1000) / (performance.now() - t0);
+    return { frames, maxInFrame, maxBetween, meanBetween: ticks ? sumBetween / ticks : 0, fps };
+  }, ms);
 }

@@ -13,7 +13,7 @@ async function tipsAt(page: Page, t: number): Promise<[V3, V3]> {
 }
 
 test("gesture library: filter, play a FINGERS_THREE unit, fingertips move", async ({ page }) => {
-  const errors = await openViewer(page);
+  const errors = await openViewer(page, "/?quality=high"); // full quality for the screenshots
 
   // Samples | Library switch.
   await page.click("#show-library");

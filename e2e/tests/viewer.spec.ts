@@ -15,7 +15,9 @@ function bvhFrameCount(text: string): number {
 }
 
 test("plays a Bandai sample", async ({ page }) => {
-  const errors = await openViewer(page);
+  const errors = await openViewer(page, "/?quality=high"); // full quality for the screenshots
+  await page.click("#show-samples");
+  await expect(page.locator("#sample-list")).toBeVisible();
   const samples = page.locator('button.sample[data-source="bandai"]');
   expect(await samples.count()).toBeGreaterThan(0);
   await expect(page.locator('details.group[data-source="beat2"]')).toHaveCount(1);

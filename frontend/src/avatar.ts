@@ -176,6 +176,14 @@ export class Avatar {
     return d.multiply(bind);
   }
 
+  /** World position (cm) of the bone that plays a canonical joint, or null when the model has none. */
+  jointWorldPosition(name: string): [number, number, number] | null {
+    const node = this.map.byJoint.get(name);
+    if (!node) return null;
+    node.getWorldPosition(tmpV);
+    return [tmpV.x, tmpV.y, tmpV.z];
+  }
+
   /** Same interface as the mannequin: Hips world position (cm) and canonical local rotations (xyzw). */
   setPose(root: ArrayLike<number>, quats: ArrayLike<number>): void {
     const sk = this.skeleton;

@@ -27,6 +27,8 @@ export class KioskMode {
     document.body.classList.add("kiosk");
     this.ui.root.hidden = false;
     viewer.setLoop(false);
+    viewer.defaultFraming = "kiosk";
+    viewer.frameCurrent();
     this.ui.button.addEventListener("click", () => void this.press());
     for (const type of ["pointerdown", "keydown", "wheel"] as const) window.addEventListener(type, () => this.idle.poke(), { passive: true });
     viewer.onUserInput = () => this.idle.poke();

@@ -146,10 +146,12 @@ installTestHook({
       firstFrameAt: viewer.firstFrameAt,
       kiosk: kioskMode?.state ?? null,
       avatarJoints: viewer.avatarJoints,
+      pixelRatio: viewer.stage.pixelRatio,
     };
   },
   jointWorldPosition: (name) => viewer.mannequin.jointWorldPosition(name),
   samplePose: (t) => viewer.sampleAt(t),
+  avatarJointWorldPosition: (name) => viewer.avatarJointWorldPosition(name),
 });
 
 async function init(): Promise<void> {

@@ -1,6 +1,28 @@
 /** The 3D stage: renderer, camera with OrbitControls, soft lights and a floor grid (units: cm). */
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
+import { ResolutionGovernor } from "./resolution";
+
+/** A round soft shadow on the floor (a radial gradient texture), for when there is no shadow map. */
+function contactShadow(): THREE.Mesh {
+  const size = 128;
+  const canvas = document.createElement("canvas");
+  canvas.width = canvas.height = size;
+  const g = canvas.getContext("2d");
+  if (g) {
+    const grad = g.createRadialGradient(size / 2, size / 2, 0, size / 2, size / 2, size / 2);
+    grad.addColorStop(0, "rgba(40, 48, 60, 0.35)");
+    grad.addColorStop(1, "rgba(40, 48, 60, 0)");
+    g.fillStyle = grad;
+    g.fillRect(0, 0, size, size);
+  }
+  const mesh = new THREE.Mesh(
+    new THREE.PlaneGeometry(110, 80),
+    new THREE.MeshBasicMaterial({ map: new THREE.CanvasTexture(canvas), transparent: true, depthWrite: false }),
+  );
+  mesh.rotation.x = -Math.PI / 2;
+  return mesh;
+}
 
 /** Camera framings: where it looks (height above the floor) and from where, relative to the body. */
 export const VIEWS = {
@@ -8,8 +30,39 @@ export const VIEWS = {
   body: { lookY: 92, offset: [130, 48, 400] },
   /** Chest up, nearly frontal and closer, so hands and fingers read (framing.fitBox uses its direction). */
   gesture: { lookY: 128, offset: [55, 12, 190] },
+  /** The body and an avatar beside it (the look point between them). */
+  pair: { lookY: 88, offset: [120, 60, 560] },
+  /** Kiosk: the whole body standing higher in the picture, clear of the big button below. */
+  kiosk: { lookY: 62, offset: [110, 40, 470] },
 } as const;
 export type ViewName = keyof typeof VIEWS;
+
+export type Quality = "high" | "low";
+
+/** True for the renderer string of a CPU rasteriser (SwiftShader, llvmpipe, ...). */
+export function isSoftwareRenderer(renderer: string): boolean {
+  return /swiftshader|llvmpipe|softpipe|software|microsoft basic render/i.test(renderer);
+}
+
+/**
+ * Rendering quality: `?quality=high|low` in the URL, else "low" on a software WebGL renderer,
+ * where the shadow pass and MSAA cost most of the frame and the frame rate is what keeps
+ * motion and speech visibly together.
+ */
+export function renderQuality(search: string, probe: () => string = probeRenderer): Quality {
+  const asked = new URLSearchParams(search).get("quality");
+  if (asked === "high" || asked === "low") return asked;
+  return isSoftwareRenderer(probe()) ? "low" : "high";
+}
+
+function probeRenderer(): string {
+  const gl = document.createElement("canvas").getContext("webgl2") ?? document.createElement("canvas").getContext("webgl");
+  if (!gl) return "";
+  const info = gl.getExtension("WEBGL_debug_renderer_info");
+  const name = String(gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL : gl.RENDERER) ?? "");
+  gl.getExtension("WEBGL_lose_context")?.loseContext();
+  return name;
+}
 
 export class Stage {
   readonly scene = new THREE.Scene();
@@ -20,12 +73,26 @@ export class Stage {
   private readonly lookHeight = 20;
   private readonly followed = new THREE.Vector3();
   private readonly keyLight: THREE.DirectionalLight;
+  private readonly maxPixelRatio: number;
+  private readonly governor: ResolutionGovernor | null;
+  private blob: THREE.Mesh | null = null;
 
-  constructor(private readonly container: HTMLElement) {
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
-    this.renderer.shadowMap.enabled = true;
-    this.renderer.shadowMap.type = THREE.PCFSoftShadowMap;
+  /** "low" on software WebGL: no MSAA, no shadow pass, one pixel per CSS pixel (see renderQuality). */
+  readonly quality: Quality;
+
+  constructor(
+    private readonly container: HTMLElement,
+    quality: Quality = renderQuality(location.search),
+  ) {
+    this.quality = quality;
+    const high = quality === "high";
+    this.renderer = new THREE.WebGLRenderer({ antialias: high });
+    this.maxPixelRatio = high ? Math.min(window.devicePixelRatio, 2) : 1;
+    this.renderer.setPixelRatio(this.maxPixelRatio);
+    // Software rendering is fill-bound: trade pixels for frames (see resolution.ts).
+    this.governor = high ? null : new ResolutionGovernor({ min: 0.5, max: this.maxPixelRatio });
+    this.renderer.shadowMap.enabled = high;
+    this.renderer.shadowMap.type = THREE.PCFShadowMap;
     this.renderer.outputColorSpace = THREE.SRGBColorSpace;
     this.renderer.toneMapping = THREE.ACESFilmicToneMapping;
     container.appendChild(this.renderer.domElement);
@@ -59,6 +126,11 @@ export class Stage {
     floor.rotation.x = -Math.PI / 2;
     floor.receiveShadow = true;
     this.scene.add(floor);
+    if (!high) {
+      // Without the shadow pass, a soft contact shadow keeps the body on the floor.
+      this.blob = contactShadow();
+      this.scene.add(this.blob);
+    }
     const grid = new THREE.GridHelper(2000, 40, 0x9aa3ae, 0xc5cbd3);
     grid.position.y = 0.05;
     this.scene.add(grid);
@@ -86,11 +158,12 @@ export class Stage {
   /** True once the user has orbited or zoomed since the last `frame()`. */
   userMoved = false;
 
-  /** Put the camera at a preset view of the body whose root is at `root` (x/z used). */
-  frame(view: ViewName, root: THREE.Vector3 = new THREE.Vector3()): void {
+  /** Put the camera at a preset view of the body whose root is at `root` (x/z used), `shiftX` cm to its side. */
+  frame(view: ViewName, root: THREE.Vector3 = new THREE.Vector3(), shiftX = 0): void {
     const { lookY, offset } = VIEWS[view];
-    const target = new THREE.Vector3(root.x, lookY, root.z);
-    const position = new THREE.Vector3(root.x + offset[0], lookY + offset[1], root.z + offset[2]);
+    const x = root.x + shiftX; // look beside the body (e.g. between it and an avatar)
+    const target = new THREE.Vector3(x, lookY, root.z);
+    const position = new THREE.Vector3(x + offset[0], lookY + offset[1], root.z + offset[2]);
     this.place({ target, position }, root);
   }
 
@@ -131,9 +204,21 @@ export class Stage {
     this.keyLight.target.position.add(delta);
   }
 
-  render(): void {
+  render(now = performance.now()): void {
+    const ratio = this.governor?.frame(now);
+    if (ratio !== undefined && ratio !== null) this.renderer.setPixelRatio(ratio);
     this.controls.update();
     this.renderer.render(this.scene, this.camera);
+  }
+
+  /** The pixel ratio rendered at now (below the device's while the governor saves fill). */
+  get pixelRatio(): number {
+    return this.renderer.getPixelRatio();
+  }
+
+  /** Put the contact shadow (low quality) under the body's root. */
+  groundAt(root: THREE.Vector3): void {
+    this.blob?.position.set(root.x, 0.2, root.z);
   }
 
   /** Called after the stage changed size (e.g. to re-frame the camera). */

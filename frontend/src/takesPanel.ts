@@ -56,6 +56,7 @@ export class TakesPanel {
     stages: el<HTMLOListElement>("progress-stages"),
     result: el<HTMLElement>("result"),
     gammaAuto: el<HTMLSpanElement>("gamma-auto"),
+    takeStyle: el<HTMLSpanElement>("take-style"),
     gamma: el<HTMLInputElement>("gamma"),
     gammaValue: el<HTMLOutputElement>("gamma-value"),
     rerun: el<HTMLButtonElement>("rerun"),
@@ -289,7 +290,8 @@ export class TakesPanel {
     ui.result.dataset.takeId = take.id;
     ui.gammaAuto.textContent =
       gamma === null ? "γ —" : take.gammaRequested === null ? `automatic γ ${gamma.toFixed(2)}` : `γ ${gamma.toFixed(2)} (chosen)`;
-    ui.gammaAuto.title = take.invertedPrompt ? `style “${take.style}”, pushed away from “${take.invertedPrompt}”` : "";
+    // gamma blends the styled and the unstyled denoiser outputs: the lower, the stronger the style.
+    ui.takeStyle.textContent = take.style ? `“${take.style}”${take.invertedPrompt ? `, away from “${take.invertedPrompt}”` : ""}` : "no style given";
     ui.gamma.value = String(gamma ?? 0);
     ui.gammaValue.textContent = Number(ui.gamma.value).toFixed(2);
     const base = take.filename.replace(/\.[^.]+$/, "") || take.id;

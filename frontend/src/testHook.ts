@@ -8,6 +8,8 @@
  *                               (the index fingertip).
  *   samplePose(t)            -> the current motion's pose at time t without showing it:
  *                               { root: [x, y, z], quats: [x, y, z, w, ...] } (skeleton order), or null.
+ *   avatarJointWorldPosition(name) -> like jointWorldPosition, for the dropped GLB avatar's bone
+ *                               of that canonical joint (null without an avatar or bone).
  */
 export interface ViewerState {
   /** Animation time: the time of the pose on screen, seconds. */
@@ -32,6 +34,8 @@ export interface ViewerState {
   readonly firstFrameAt: number | null;
   /** Kiosk mode's phase, or null outside kiosk mode. */
   readonly kiosk: string | null;
+  /** The stage's pixel ratio now (lowered on software WebGL to keep the frame rate). */
+  readonly pixelRatio: number;
   /** Number of joints the avatar plays, 0 without one. */
   readonly avatarJoints: number;
 }
@@ -40,6 +44,7 @@ export interface GesticulateHook {
   state(): ViewerState;
   jointWorldPosition(name: string): [number, number, number] | null;
   samplePose(time: number): { root: number[]; quats: number[] } | null;
+  avatarJointWorldPosition(name: string): [number, number, number] | null;
 }
 
 declare global {

@@ -42,6 +42,8 @@ export class Viewer {
   };
   private readonly rootPos = new THREE.Vector3();
   private framing: ViewName = "body";
+  /** The framing of whole-body motion (kiosk mode has its own). */
+  defaultFraming: ViewName = "body";
   private box: THREE.Box3 | null = null;
   private _id: string | null = null;
   private title = "Rest pose";
@@ -79,8 +81,10 @@ export class Viewer {
       const dt = Math.min((now - last) / 1000, 0.1);
       last = now;
       this.transport.tick(dt);
-      if (this.ui.follow.checked) this.stage.follow(this.mannequin.rootWorldPosition(this.rootPos));
-      this.stage.render();
+      const root = this.mannequin.rootWorldPosition(this.rootPos);
+      if (this.ui.follow.checked) this.stage.follow(root);
+      this.stage.groundAt(root);
+      this.stage.render(now);
       this.renderCount++;
       if (this.firstFramePending) {
         this.firstFramePending = false;
@@ -112,7 +116,7 @@ export class Viewer {
 
   load(motion: Motion, id: string, title: string, opts: LoadOptions = {}): void {
     this._id = id;
-    this.framing = opts.framing ?? "body";
+    this.framing = opts.framing ?? this.defaultFraming;
     this.box = this.framing === "gesture" ? motionBox(motion, this.mannequin, isUpperBody) : null;
     this.title = `${title} · ${motion.numFrames} frames @ ${motion.fps} fps`;
     this.transport.attach(opts.audio ?? null);
@@ -143,7 +147,7 @@ export class Viewer {
     this.title = "Rest pose";
     this.ui.nowPlaying.textContent = this.title;
     this.ui.seek.disabled = this.ui.play.disabled = true;
-    this.framing = "body";
+    this.framing = this.defaultFraming;
     this.box = null;
     this.frameCurrent();
     this.updateControls();
@@ -159,9 +163,14 @@ export class Viewer {
     this.avatar = avatar;
     if (avatar) {
       this.stage.scene.add(avatar.object);
-      const m = this.player.current;
-      if (m) this.player.seek(this.player.state.time);
+      // Pose it at once (paused or not) and show both.
+      if (this.player.current) this.transport.seek(this.player.state.time);
     }
+    this.reframe();
+  }
+
+  avatarJointWorldPosition(name: string): [number, number, number] | null {
+    return this.avatar?.jointWorldPosition(name) ?? null;
   }
 
   get avatarJoints(): number {
@@ -183,6 +192,7 @@ export class Viewer {
   /** Put the camera where it shows what plays: the fitted gesture box, or a preset. */
   frameCurrent(): void {
     const root = this.mannequin.rootWorldPosition(this.rootPos);
+    if (this.avatar && this.framing === "body") return this.stage.frame("pair", root, this.avatar.object.position.x / 2);
     if (this.framing !== "gesture" || !this.box) return this.stage.frame(this.framing, root);
     const box = this.box.clone().translate(new THREE.Vector3(root.x, 0, root.z));
     const fit = fitBox(box, { fov: this.stage.camera.fov, ...this.stage.size, direction: this.stage.viewDirection("gesture"), insets: this.insets(), minDistance: 150 });
@@ -235,7 +245,6 @@ export class Viewer {
         input();
         this.transport.toggle();
       } else if (ev.key === "ArrowRight" || ev.key === "ArrowLeft") {
-        if (ev.target === ui.seek) return; // the slider moves itself
         ev.preventDefault();
         input();
         this.transport.step((ev.key === "ArrowRight" ? 1 : -1) * (ev.shiftKey ? 10 : 1));

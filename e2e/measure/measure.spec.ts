@@ -1,0 +1,67 @@
+/**
+ * Measured, not asserted: time from upload to the first frame on screen, playback frame rate
+ * in headless Chromium on software WebGL, and the gap between the animation time and
+ * audio.currentTime over a whole playback. Writes test-results/measure.json.
+ */
+import { existsSync, mkdirSync, writeFileSync } from "node:fs";
+import { basename, resolve } from "node:path";
+import { expect, test, type Page } from "@playwright/test";
+import { measureSync, openViewer, repoRoot, state, type FrameSync } from "../tests/hook";
+
+const wav = process.env.MEASURE_WAV ? resolve(process.env.MEASURE_WAV) : resolve(repoRoot, "../shared/data/beat2/2_scott_0_1_1.wav");
+
+async function upload(page: Page): Promise<{ id: string; uploadToFirstFrame: number; t0: number }> {
+  const t0 = await page.evaluate(() => performance.now());
+  await page.setInputFiles("#audio-input", wav);
+  await expect.poll(async () => (await state(page)).takeId, { timeout: 800_000, intervals: [250] }).not.toBeNull();
+  await expect.poll(async () => (await state(page)).firstFrameAt, { timeout: 10_000 }).not.toBeNull();
+  const s = await state(page);
+  return { id: s.takeId as string, uploadToFirstFrame: ((s.firstFrameAt as number) - t0) / 1000, t0 };
+}
+
+test("upload to first frame, frame rate, sync over a whole playback", async ({ page }) => {
+  test.skip(!existsSync(wav), `no speech file ${wav}`);
+  const results: Record<string, unknown> = { wav: basename(wav), viewport: "1280x800", renderer: "SwiftShader (software WebGL)" };
+  await openViewer(page);
+  const { id, uploadToFirstFrame } = await upload(page);
+  const take = await page.evaluate(async (tid) => (await fetch(`/api/takes/${tid}`)).json() as Promise<Record<string, unknown>>, id);
+  results.take = { id, duration: take.duration, frames: take.frames, words: take.words, segments: take.segments, timings: take.timings };
+  results.uploadToFirstFrameSeconds = uploadToFirstFrame;
+
+  // The whole playback, in 5 s windows, default quality (what a GPU-less kiosk gets).
+  const duration = take.duration as number;
+  const windows: FrameSync[] = [];
+  while (((await state(page)).audioTime ?? 0) < duration - 5.5 && !(await state(page)).audioPaused) windows.push(await measureSync(page, 5000));
+  const pixelRatio = (await state(page)).pixelRatio;
+  const all = (k: keyof FrameSync) => windows.map((w) => w[k]);
+  const summary = (ws: FrameSync[]) => ({
+    windows: ws.length,
+    frames: ws.reduce((a, w) => a + w.frames, 0),
+    fpsMean: ws.reduce((a, w) => a + w.fps, 0) / Math.max(1, ws.length),
+    fpsMin: Math.min(...ws.map((w) => w.fps)),
+    maxInFrameMs: 1000 * Math.max(...ws.map((w) => w.maxInFrame)),
+    maxBetweenMs: 1000 * Math.max(...ws.map((w) => w.maxBetween)),
+    meanBetweenMs: (1000 * ws.reduce((a, w) => a + w.meanBetween, 0)) / Math.max(1, ws.length),
+  });
+  results.playbackDefault = { ...summary(windows), pixelRatioAtEnd: pixelRatio, perWindowFps: all("fps") };
+
+  // The same take at full quality (MSAA, shadow map, full resolution), 15 s from the start.
+  await page.goto(`/?quality=high#take=${id}`);
+  await expect.poll(async () => (await state(page)).takeId, { timeout: 30_000 }).toBe(id);
+  await expect.poll(async () => (await state(page)).audioTime ?? 0, { timeout: 20_000 }).toBeGreaterThan(0.5);
+  const high: FrameSync[] = [];
+  for (let k = 0; k < 3; k++) high.push(await measureSync(page, 5000));
+  results.playbackHigh = { ...summary(high), pixelRatio: (await state(page)).pixelRatio };
+
+  // Phone-sized viewport, default quality.
+  await page.setViewportSize({ width: 390, height: 844 });
+  await page.waitForTimeout(1500);
+  const phone: FrameSync[] = [];
+  for (let k = 0; k < 2; k++) phone.push(await measureSync(page, 5000));
+  results.playbackPhone = summary(phone);
+
+  console.log(JSON.stringify(results, null, 2));
+  const out = resolve(repoRoot, "e2e/test-results");
+  mkdirSync(out, { recursive: true });
+  writeFileSync(resolve(out, "measure.json"), JSON.stringify(results, null, 2));
+});

@@ -1,0 +1,51 @@
+import { resolve } from "node:path";
+import { expect, test, type Page } from "@playwright/test";
+import { mixamoGlb } from "./glb";
+import { dist, imagesDir, joint, openViewer, state, type V3 } from "./hook";
+
+const OFFSET_X = 110; // where the app puts the avatar, beside the mannequin
+const JOINTS = ["Hips", "Head", "LeftArm", "LeftHand", "RightForeArm", "RightHand", "LeftHandIndex3", "RightHandThumb3", "LeftFoot"];
+
+async function avatarJoint(page: Page, name: string): Promise<V3> {
+  const p = await page.evaluate((n) => window.__gesticulate?.avatarJointWorldPosition(n) ?? null, name);
+  if (!p) throw new Error(`avatar has no ${name}`);
+  return [p[0] - OFFSET_X, p[1], p[2]];
+}
+
+test("a Mixamo-rigged GLB plays the motion by joint name beside the mannequin", async ({ page }) => {
+  const errors = await openViewer(page, "/?quality=high");
+  await page.click("#show-samples");
+  await page.fill("#sample-filter", "bandai wave-right-hand");
+  await page.locator("button.sample").first().click();
+  await expect.poll(async () => (await state(page)).numFrames).toBeGreaterThan(10);
+
+  await page.setInputFiles("#avatar-input", { name: "mixamo-test.glb", mimeType: "model/gltf-binary", buffer: mixamoGlb(0.5) });
+  await expect.poll(async () => (await state(page)).avatarJoints).toBe(52);
+  await expect(page.locator("#avatar-label")).toContainText("mixamo-test.glb");
+
+  // Paused at several times: every checked joint of the avatar is where the mannequin's is
+  // (the bind pose's A-pose arms and turned bone frames corrected, metres scaled to cm).
+  await page.locator("canvas").click({ position: { x: 10, y: 10 } });
+  if ((await state(page)).playing) await page.keyboard.press("Space");
+  const duration = ((await state(page)).numFrames - 1) / 30;
+  let worst = 0;
+  let moved = 0;
+  const first = await joint(page, "RightHand");
+  for (const t of [0, duration * 0.3, duration * 0.6, duration * 0.9]) {
+    await page.locator("#seek").fill(String(t));
+    await expect.poll(async () => Math.abs((await state(page)).time - t)).toBeLessThan(0.01);
+    for (const name of JOINTS) worst = Math.max(worst, dist(await avatarJoint(page, name), await joint(page, name)));
+    moved = Math.max(moved, dist(await joint(page, "RightHand"), first));
+  }
+  expect(moved).toBeGreaterThan(5); // the motion really moves the hand
+  expect(worst).toBeLessThan(0.5); // cm
+
+  await page.waitForTimeout(300);
+  await page.screenshot({ path: resolve(imagesDir, "viewer-avatar.png") });
+
+  // Not a GLB of a rig: a clear message, the avatar stays.
+  await page.setInputFiles("#avatar-input", { name: "broken.glb", mimeType: "model/gltf-binary", buffer: Buffer.from("not a glb") });
+  await expect(page.locator("#message")).toContainText("broken.glb");
+  expect((await state(page)).avatarJoints).toBe(52);
+  expect(errors).toEqual([]);
+});
