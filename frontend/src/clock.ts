@@ -16,11 +16,6 @@ export interface MediaClock {
   pause(): void;
 }
 
-/** The gap between the pose on screen (animation time) and the audio clock, in seconds. */
-export function syncError(animationTime: number, audioTime: number): number {
-  return Math.abs(animationTime - audioTime);
-}
-
 /** The time `frames` motion frames away from the frame shown at `time`, clamped to [0, end]. */
 export function stepTime(time: number, frames: number, fps: number, end: number): number {
   const f = Math.floor(time * fps + 1e-6) + frames;

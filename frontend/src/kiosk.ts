@@ -69,10 +69,6 @@ export class IdleTimer {
     this.armed = false;
   }
 
-  get isArmed(): boolean {
-    return this.armed;
-  }
-
   due(): boolean {
     return this.armed && this.now() - this.last >= this.idleMs;
   }

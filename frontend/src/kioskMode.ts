@@ -79,6 +79,8 @@ export class KioskMode {
   }
 
   private checkIdle(): void {
+    const left = this.idle.remaining();
+    if (this.phase === "finished" && left < 10) this.ui.hint.textContent = `Starting over in ${Math.ceil(left)} s`;
     if (!this.idle.due()) return;
     this.reset();
     this.set("ready");

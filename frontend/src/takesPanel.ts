@@ -36,7 +36,8 @@ export class TakesPanel {
   current: Take | null = null;
   private audioUrl: string | null = null;
   private readonly recorder: Recorder;
-  private job: AbortController | null = null;
+  /** The job being followed (one at a time), null when idle. */
+  private job: object | null = null;
   private levelRaf = 0;
   readonly audio: HTMLAudioElement;
   /** Called on every progress update of the running job, and with null when it ends. */
@@ -206,14 +207,14 @@ export class TakesPanel {
       this.showMessage("A take is still being made", "info");
       return null;
     }
-    const job = new AbortController();
+    const job = {};
     this.job = job;
     this.showProgress({ status: "queued", stage: null, fraction: 0, stageFraction: null });
     try {
       const take = await createTake({ ...req, style: req.style ?? this.ui.style.value, transcript: req.transcript ?? this.ui.transcript.value });
       this.takes = mergeTake(this.takes, take);
       this.renderList();
-      const final = await followTake(take.id, { onProgress: (p) => this.showProgress(p) }, job.signal);
+      const final = await followTake(take.id, { onProgress: (p) => this.showProgress(p) });
       this.takes = mergeTake(this.takes, final);
       this.renderList();
       if (final.status === "failed") throw new Error(final.error ?? "the take failed");
@@ -222,19 +223,13 @@ export class TakesPanel {
       await this.show(final);
       return final;
     } catch (e) {
-      if (!job.signal.aborted) this.showMessage(`Could not make the take: ${errorText(e)}`);
+      this.showMessage(`Could not make the take: ${errorText(e)}`);
       this.ui.progress.dataset.state = "failed";
       return null;
     } finally {
       if (this.job === job) this.job = null;
       this.onProgress?.(null);
     }
-  }
-
-  /** Stop following the running job (the server finishes it; it lands in the history). */
-  abandon(): void {
-    this.job?.abort();
-    this.job = null;
   }
 
   private showProgress(p: ProgressUpdate): void {

@@ -100,10 +100,6 @@ export class Viewer {
     return this._id;
   }
 
-  get motion(): Motion | null {
-    return this.player.current;
-  }
-
   /** Pose at any time of the current motion without showing it: root (3) and local quaternions (4 per joint). */
   sampleAt(time: number): { root: number[]; quats: number[] } | null {
     const m = this.player.current;

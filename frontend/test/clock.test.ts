@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { stepTime, syncError, Transport, type MediaClock } from "../src/clock";
+import { stepTime, Transport, type MediaClock } from "../src/clock";
 import { parseMotion } from "../src/motionJson";
 import { Player } from "../src/player";
 import { canonicalSkeleton as sk } from "../src/skeleton";
@@ -45,7 +45,6 @@ describe("audio clock", () => {
       media.advance(audioStep);
       transport.tick(wallStep);
       expect(player.state.time).toBe(media.currentTime);
-      expect(syncError(player.state.time, media.currentTime)).toBe(0);
     }
     expect(player.state.playing).toBe(true);
   });
