@@ -11,9 +11,10 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 
+from gesticulate.paths import default_data_root
 from gesticulate.server.app import create_app
 from gesticulate.server.settings import Settings
-from tests.server.helpers import SENTENCE, espeak
+from tests.server.helpers import SENTENCE, SHARED_UPLOAD_LIMIT, espeak
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -34,18 +35,36 @@ def speech() -> bytes:
     return espeak(SENTENCE)
 
 
+def _started(tmp_path_factory: pytest.TempPathFactory, **overrides: Any) -> TestClient:
+    root = tmp_path_factory.mktemp("server")
+    dist = root / "dist"
+    dist.mkdir()
+    (dist / "index.html").write_text("<!doctype html><title>Gesticulate</title>")
+    settings = Settings(**{"home": root / "home", "data_root": root / "no-data", "frontend_dist": dist, "workers": 1,
+                           **overrides})
+    client = TestClient(create_app(settings))
+    client.__enter__()  # runs the lifespan: the pool's threads start
+    return client
+
+
+@pytest.fixture(scope="session")
+def shared_client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[TestClient]:
+    """One app for most tests (each app starts worker processes that load the models, ~10 s): 2 workers, queue 32,
+    8 MB uploads, the real data folder when there is one."""
+    client = _started(tmp_path_factory, workers=2, queue_size=32, max_upload_bytes=SHARED_UPLOAD_LIMIT,
+                      data_root=default_data_root())
+    yield client
+    client.__exit__(None, None, None)
+
+
 @pytest.fixture(scope="module")
 def app_client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Callable[..., TestClient]]:
     """Build started clients of `create_app(Settings(...))` on a fresh take folder; all closed after the module."""
     opened: list[TestClient] = []
 
     def make(**overrides: Any) -> TestClient:
-        root = tmp_path_factory.mktemp("server")
-        settings = Settings(**{"home": root / "home", "data_root": root / "no-data", "workers": 1, **overrides})
-        client = TestClient(create_app(settings))
-        client.__enter__()
-        opened.append(client)
-        return client
+        opened.append(_started(tmp_path_factory, **overrides))
+        return opened[-1]
 
     yield make
     for client in opened:

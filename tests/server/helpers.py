@@ -12,6 +12,7 @@ import av
 import numpy as np
 
 SENTENCE = "Hello there, I am very happy to see you today."
+SHARED_UPLOAD_LIMIT = 8 * 1024 * 1024  # the shared test app's upload limit
 
 
 def espeak(text: str = SENTENCE, speed: int = 160) -> bytes:

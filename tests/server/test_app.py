@@ -2,19 +2,16 @@ import json
 
 import jsonschema
 import pytest
-from fastapi.testclient import TestClient
 
 from gesticulate.formats.bvh import format_bvh
 from gesticulate.paths import SHARED_DIR
-from gesticulate.server.app import Settings, create_app
 from tests.conftest import smooth_motion
 
 
 @pytest.fixture(scope="module")
-def client(data_root, tmp_path_factory):
-    dist = tmp_path_factory.mktemp("dist")
-    (dist / "index.html").write_text("<!doctype html><title>Gesticulate</title>")
-    return TestClient(create_app(Settings(data_root=data_root, frontend_dist=dist)))
+def client(data_root, shared_client):
+    """The shared app: it serves the real data folder (`data_root` skips these tests where there is none)."""
+    return shared_client
 
 
 def test_health(client):

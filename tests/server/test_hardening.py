@@ -8,18 +8,18 @@ from __future__ import annotations
 
 import asyncio
 import math
+from urllib.parse import unquote
 
 import numpy as np
 import pytest
 
 from tests.server.helpers import SENTENCE, encode, post_take, resample_linear, tone, wait_finished, wav_bytes, wav_samples
-
-LIMIT = 8 * 1024 * 1024
+from tests.server.helpers import SHARED_UPLOAD_LIMIT as LIMIT
 
 
 @pytest.fixture(scope="module")
-def client(app_client):
-    return app_client(workers=2, queue_size=32, max_upload_bytes=LIMIT)
+def client(shared_client):
+    return shared_client
 
 
 @pytest.fixture(scope="module")
@@ -245,7 +245,9 @@ def test_path_traversal_literal(client, record_response):
 
 @pytest.mark.parametrize("take_id", BAD_IDS)
 def test_delete_bad_ids(client, take_id):
-    assert client.delete(f"/api/takes/{take_id}").status_code == 404
+    # An id that is ".." or decodes to one with a "/" is another path, not a take: DELETE is not allowed there (405).
+    other_path = take_id == ".." or "/" in unquote(take_id)
+    assert client.delete(f"/api/takes/{take_id}").status_code == (405 if other_path else 404)
 
 
 # --- the body as it streams in: size limit and disconnects (raw ASGI, so the test controls every chunk) ----------------

@@ -27,9 +27,8 @@ BUDGET_S = 60.0
 
 
 @pytest.fixture(scope="module")
-def api_schema(app_client):
-    client = app_client(queue_size=64)
-    return schemathesis.openapi.from_asgi("/openapi.json", client.app)
+def api_schema(shared_client):
+    return schemathesis.openapi.from_asgi("/openapi.json", shared_client.app)
 
 
 @pytest.mark.parametrize("mode", [GenerationMode.POSITIVE, GenerationMode.NEGATIVE])

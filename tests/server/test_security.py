@@ -10,8 +10,8 @@ KIOSK = "http://kiosk.example"
 
 
 @pytest.fixture(scope="module")
-def plain(app_client):
-    return app_client()
+def plain(shared_client):
+    return shared_client
 
 
 @pytest.fixture(scope="module")

@@ -18,6 +18,7 @@ from gesticulate.server.store import (
     utc_now,
     valid_take_id,
     write_atomic,
+    write_take_files,
 )
 
 
@@ -44,8 +45,9 @@ def test_create_finish_and_delete(tmp_path):
     store.create(_doc(take_id), np.linspace(-1, 1, 1600, dtype=np.float32), 16000)
     with wave.open(str(store.file(take_id, AUDIO_FILE))) as w:
         assert (w.getnframes(), w.getframerate(), w.getsampwidth()) == (1600, 16000, 2)
-    store.finish(take_id, {"fps": 30, "frames": []}, "HIERARCHY\n", frames=0)
-    assert store.get(take_id)["status"] == "done"
+    write_take_files(store.folder(take_id), {"fps": 30, "frames": []}, "HIERARCHY\n")
+    store.update(take_id, status="done", frames=0)
+    assert store.get(take_id)["status"] == "done" and store.get(take_id)["frames"] == 0
     assert store.file(take_id, MOTION_FILE).read_text() == '{"fps":30,"frames":[]}'
     assert store.file(take_id, BVH_FILE).read_text() == "HIERARCHY\n"
     assert store.delete(take_id) and store.get(take_id) is None and not store.folder(take_id).exists()
@@ -69,7 +71,8 @@ def test_recover_fails_interrupted_takes_and_drops_stray_files(tmp_path):
     done, running, queued = new_take_id(), new_take_id(), new_take_id()
     for take_id in (done, running, queued):
         store.create(_doc(take_id), np.zeros(1600, np.float32), 16000)
-    store.finish(done, {"frames": []}, "BVH")
+    write_take_files(store.folder(done), {"frames": []}, "BVH")
+    store.update(done, status="done")
     store.update(running, status="running")
     (store.folder(running) / "motion.json.tmp").write_text("{half")  # killed while writing
     orphan = store.takes_dir / new_take_id()  # folder made, record not yet: killed in between

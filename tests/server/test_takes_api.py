@@ -22,8 +22,12 @@ TAKE_KEYS = {"id", "status", "stage", "progress", "error", "created", "finished"
 
 
 @pytest.fixture(scope="module")
-def client(app_client):
-    return app_client(workers=1, queue_size=4)
+def client(shared_client):
+    return shared_client
+
+
+def _workers(client) -> int:
+    return client.app.state.settings.workers
 
 
 @pytest.fixture(scope="module")
@@ -133,13 +137,13 @@ def test_an_uploaded_wav_is_never_served_back_as_is(client, speech):
 
 
 def test_motion_of_an_unfinished_take_is_409(client, speech):
-    first = post_take(client, speech, transcript=SENTENCE).json()["id"]
-    second = post_take(client, speech, transcript=SENTENCE).json()["id"]  # waits behind the first (one worker)
+    ids = [post_take(client, speech, transcript=SENTENCE).json()["id"] for _ in range(_workers(client) + 1)]
+    last = ids[-1]  # waits behind the others
     for suffix in ("motion", "bvh"):
-        answer = client.get(f"/api/takes/{second}/{suffix}")
+        answer = client.get(f"/api/takes/{last}/{suffix}")
         assert answer.status_code == 409 and "not finished" in answer.json()["detail"]
-    assert client.get(f"/api/takes/{second}/audio").status_code == 200  # the speech is there from the start
-    for take_id in (first, second):
+    assert client.get(f"/api/takes/{last}/audio").status_code == 200  # the speech is there from the start
+    for take_id in ids:
         assert wait_finished(client, take_id)["status"] == "done"
 
 
@@ -151,18 +155,21 @@ def test_list_is_newest_first(client, made):
 
 
 def test_delete_a_queued_take_and_refuse_a_running_one(client, speech):
-    first = post_take(client, speech, transcript=SENTENCE).json()["id"]
-    second = post_take(client, speech, transcript=SENTENCE).json()["id"]
+    ids = [post_take(client, speech, transcript=SENTENCE).json()["id"] for _ in range(_workers(client) + 1)]
+    first, last = ids[0], ids[-1]
     deadline = time.monotonic() + 30
     while client.get(f"/api/takes/{first}").json()["status"] != "running" and time.monotonic() < deadline:
         time.sleep(0.02)
     r = client.delete(f"/api/takes/{first}")
     assert r.status_code == 409 and "being made" in r.json()["detail"]
-    assert client.get(f"/api/takes/{second}").json()["status"] == "queued"
-    assert client.delete(f"/api/takes/{second}").status_code == 204
-    assert client.get(f"/api/takes/{second}").status_code == 404
-    assert wait_finished(client, first)["status"] == "done"
-    assert client.get("/api/health").json()["queue"] == {"running": 0, "queued": 0, "capacity": 5}
+    assert client.get(f"/api/takes/{last}").json()["status"] == "queued"
+    assert client.delete(f"/api/takes/{last}").status_code == 204
+    assert client.get(f"/api/takes/{last}").status_code == 404
+    for take_id in ids[:-1]:
+        assert wait_finished(client, take_id)["status"] == "done"
+    settings = client.app.state.settings
+    assert client.get("/api/health").json()["queue"] == {"running": 0, "queued": 0,
+                                                         "capacity": settings.workers + settings.queue_size}
 
 
 def test_delete(client, speech):

@@ -24,10 +24,11 @@ from gesticulate.importers.catalog import Take, find_takes
 from gesticulate.importers.detect import import_bvh_text
 from gesticulate.library.store import GestureLibrary, load_library
 from gesticulate.server.limits import RateLimiter
-from gesticulate.server.models import ModelLoadError, load_synthesizer, warm_up
+from gesticulate.server.models import ModelLoadError
 from gesticulate.server.schemas import Health, errors
 from gesticulate.server.settings import Settings
 from gesticulate.server.store import TakeStore
+from gesticulate.server.synth_process import start_all
 from gesticulate.server.takes_routes import takes_router
 from gesticulate.server.worker import TakePool
 
@@ -76,24 +77,31 @@ class MotionCache:
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
-    """The app; loads one Synthesizer per worker first (`ModelLoadError` names a missing or corrupt model file)."""
+    """The app; starts the worker processes first and waits for their models (`ModelLoadError` names a bad file)."""
     settings = settings or Settings()
-    synthesizers = [load_synthesizer(settings.models_dir, settings.onnx_threads) for _ in range(settings.workers)]
-    warm_up(synthesizers[0], settings.models_dir)
+    processes = start_all(settings.models_dir, settings.onnx_threads, settings.workers)
     store = TakeStore(settings.home)
     failed = store.recover()
     if failed:
         log.warning("%d take(s) were being made when the server last stopped; marked failed", failed)
-    pool = TakePool(store, synthesizers, settings.queue_size, settings.max_seconds)
+    pool = TakePool(store, processes, settings.queue_size, settings.max_seconds)
+
+    entered = 0
 
     @asynccontextmanager
     async def lifespan(_: FastAPI) -> AsyncIterator[None]:
-        pool.start()
+        # Counted: a test client may run the lifespan of an app already running; only the last exit stops it.
+        nonlocal entered
+        entered += 1
+        if entered == 1:
+            pool.start()
         try:
             yield
         finally:
-            pool.stop()
-            store.close()
+            entered -= 1
+            if entered == 0:
+                pool.stop()
+                store.close()
 
     app = FastAPI(title="Gesticulate", version=__version__, description="Speech in, 3D gestures out.", lifespan=lifespan)
     app.state.settings = settings

@@ -24,11 +24,12 @@ def load_synthesizer(models_dir: Path, threads: int) -> Synthesizer:
 
 
 def warm_up(synthesizer: Synthesizer, models_dir: Path) -> None:
-    """Make one short take in this thread before any worker starts.
+    """Make one short take before the first real one.
 
-    It proves the models run, not just load, and it does the lazy first imports (librosa parses its
-    stubs with `ast` on first use, which is not thread-safe in CPython 3.11: two workers doing it at
-    once crashed a take with SystemError).
+    It proves the models run, not just load, and pays the first use's lazy imports at start-up
+    instead of in a visitor's take (librosa's melspectrogram pulls in scipy.signal and numba: about
+    7 s measured on the first call). Done in one thread: librosa parses its stubs with `ast` on first
+    use, which is not thread-safe in CPython 3.11 (two threads doing it at once crashed a take).
     """
     silence = DecodedAudio(np.zeros(DEFAULT_SAMPLE_RATE, np.float32), DEFAULT_SAMPLE_RATE, "wav", "pcm_s16le",
                            DEFAULT_SAMPLE_RATE, 1)

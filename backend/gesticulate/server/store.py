@@ -79,6 +79,12 @@ def write_wav(path: Path, samples: np.ndarray, sample_rate: int) -> None:
     write_atomic(path, write)
 
 
+def write_take_files(folder: Path, motion_doc: dict[str, Any], bvh_text: str) -> None:
+    """A made take's motion JSON and BVH, each moved into place only once complete."""
+    write_atomic(folder / MOTION_FILE, lambda p: p.write_text(json.dumps(motion_doc, separators=(",", ":"))))
+    write_atomic(folder / BVH_FILE, lambda p: p.write_text(bvh_text))
+
+
 class TakeStore:
     """The records and files of every take under ``home``; safe to use from several threads."""
 
@@ -170,13 +176,6 @@ class TakeStore:
             doc = json.loads(row[0]) | changes
             db.execute("UPDATE takes SET status = ?, doc = ? WHERE id = ?", (doc["status"], json.dumps(doc), take_id))
         return doc
-
-    def finish(self, take_id: str, motion_doc: dict[str, Any], bvh_text: str, **changes: Any) -> dict[str, Any] | None:
-        """Write the motion JSON and BVH into place, then mark the take done."""
-        folder = self.folder(take_id)
-        write_atomic(folder / MOTION_FILE, lambda p: p.write_text(json.dumps(motion_doc, separators=(",", ":"))))
-        write_atomic(folder / BVH_FILE, lambda p: p.write_text(bvh_text))
-        return self.update(take_id, status="done", finished=utc_now(), **changes)
 
     def delete(self, take_id: str) -> bool:
         with self._transaction() as db:

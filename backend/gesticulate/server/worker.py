@@ -1,13 +1,13 @@
-"""The bounded pool that makes takes: worker threads off the event loop, each with its own Synthesizer.
+"""The bounded pool that makes takes, off the event loop.
 
-onnxruntime and the recognition subprocesses release the GIL, so threads make takes side by side
-while the event loop keeps answering. Admission is bounded: at most ``workers + queue_size`` takes
-in flight; beyond that the caller answers 503.
+One thread per worker process (`synth_process`, each with its own Synthesizer): the thread sends a
+job and waits on the pipe, so it holds no GIL while the take is made and the event loop keeps
+answering. Admission is bounded: at most ``workers + queue_size`` takes in flight; beyond that the
+caller answers 503.
 """
 
 from __future__ import annotations
 
-import logging
 import math
 import threading
 import time
@@ -15,11 +15,9 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
-from gesticulate.audio.decode import AudioDecodeError, decode_audio
-from gesticulate.pipeline import STAGE_WEIGHTS, STAGES, SynthesisError, SynthesisRequest, Synthesizer
-from gesticulate.server.store import AUDIO_FILE, TakeStore, utc_now
-
-log = logging.getLogger("gesticulate.server")
+from gesticulate.pipeline import STAGE_WEIGHTS, STAGES, SynthesisRequest
+from gesticulate.server.store import TakeStore, utc_now
+from gesticulate.server.synth_process import SynthProcess
 
 TAKE_STAGES = (*STAGES, "save")
 # Saving is quick; it gets a sliver of the bar so that 100 % means the files are in place.
@@ -56,7 +54,7 @@ class _Job:
 @dataclass
 class TakePool:
     store: TakeStore
-    synthesizers: list[Synthesizer]
+    processes: list[SynthProcess]
     queue_size: int
     max_seconds: float
     _lock: threading.Condition = field(default_factory=threading.Condition)
@@ -69,7 +67,7 @@ class TakePool:
 
     @property
     def capacity(self) -> int:
-        return len(self.synthesizers) + self.queue_size
+        return len(self.processes) + self.queue_size
 
     def state(self) -> dict[str, int]:
         with self._lock:
@@ -84,7 +82,7 @@ class TakePool:
         """Seconds until a slot is likely free: a recent take's run time over the workers."""
         with self._lock:
             typical = sorted(self._recent_s)[len(self._recent_s) // 2] if self._recent_s else 10.0
-        return max(1, math.ceil(typical / len(self.synthesizers)))
+        return max(1, math.ceil(typical / len(self.processes)))
 
     def reserve(self, take_id: str) -> bool:
         """Hold a place for a take about to be saved; False when the pool is full."""
@@ -119,17 +117,21 @@ class TakePool:
             return False
 
     def start(self) -> None:
-        for i, synth in enumerate(self.synthesizers):
-            t = threading.Thread(target=self._work, args=(synth,), name=f"take-worker-{i}", daemon=True)
+        if self._stopping:
+            raise RuntimeError("a stopped pool cannot start again")
+        for i, proc in enumerate(self.processes):
+            t = threading.Thread(target=self._work, args=(proc,), name=f"take-worker-{i}", daemon=True)
             t.start()
             self._threads.append(t)
 
     def stop(self, timeout: float = 5.0) -> None:
-        """Stop taking jobs; a take still running past `timeout` is marked failed at the next start-up."""
+        """Stop taking jobs; a take still running past `timeout` is left `running`, so the next start-up fails it."""
         with self._lock:
             self._stopping = True
             self._lock.notify_all()
         deadline = time.monotonic() + timeout
+        for proc in self.processes:
+            proc.stop(max(0.0, deadline - time.monotonic()))
         for t in self._threads:
             t.join(max(0.0, deadline - time.monotonic()))
 
@@ -144,11 +146,11 @@ class TakePool:
             self._live[job.take_id] = Progress("running", "transcribe")
             return job
 
-    def _work(self, synth: Synthesizer) -> None:
+    def _work(self, proc: SynthProcess) -> None:
         while (job := self._next()) is not None:
             t0 = time.perf_counter()
             try:
-                self._make(synth, job)
+                self._make(proc, job)
             finally:
                 with self._lock:
                     self._running -= 1
@@ -161,30 +163,21 @@ class TakePool:
             if p is not None:
                 p.stage, p.stage_fraction, p.fraction = stage, fraction, overall_fraction(stage, fraction)
 
-    def _make(self, synth: Synthesizer, job: _Job) -> None:
+    def _make(self, proc: SynthProcess, job: _Job) -> None:
         take_id = job.take_id
         if self.store.update(take_id, status="running", stage="transcribe") is None:
             return
-        try:
-            audio = decode_audio(self.store.file(take_id, AUDIO_FILE), max_seconds=self.max_seconds + 1.0)
-            result = synth.synthesize(audio, job.request, lambda s, f: self._report(take_id, s, f), job.timings)
-            self._report(take_id, "save", 0.0)
-            t_save = time.perf_counter()
-            doc = result.document()
-            doc["meta"] = {**doc.get("meta", {}), "take": take_id}
-            timings = {**result.timings, "save": 0.0}
-            bvh = result.bvh()
-            timings["save"] = round(time.perf_counter() - t_save, 4)
-            self.store.finish(
-                take_id, doc, bvh, stage="save", progress=1.0, frames=result.motion.num_frames, fps=result.motion.fps,
-                gamma=result.gamma, inverted_prompt=result.inverted_prompt, style=result.request.style,
-                words=len(result.words), segments=len(result.placements), timings=timings, error=None,
-            )
-        except (SynthesisError, AudioDecodeError) as err:  # their messages are meant for the user
-            self.store.update(take_id, status="failed", error=str(err), finished=utc_now())
-        except Exception:
-            log.exception("take %s failed", take_id)
-            error = "the take could not be made (an internal error; see the server log)"
-            self.store.update(take_id, status="failed", error=error, finished=utc_now())
-
-
+        r = job.request
+        message = proc.run(
+            {"take": take_id, "folder": str(self.store.folder(take_id)), "style": r.style, "transcript": r.transcript,
+             "gamma": r.gamma, "seed": r.seed, "timings": job.timings, "max_seconds": self.max_seconds + 1.0},
+            lambda stage, fraction: self._report(take_id, stage, fraction),
+        )
+        with self._lock:
+            if self._stopping:
+                return  # shut down mid-take: left `running`, failed with a message at the next start-up
+        if message["type"] == "done":
+            self.store.update(take_id, status="done", finished=utc_now(), stage="save", progress=1.0, error=None,
+                              **message["fields"])
+        else:
+            self.store.update(take_id, status="failed", error=message["error"], finished=utc_now())
