@@ -4,6 +4,7 @@
  * audio.currentTime over a whole playback. Writes test-results/measure.json.
  */
 import { existsSync, mkdirSync, writeFileSync } from "node:fs";
+import { loadavg } from "node:os";
 import { basename, resolve } from "node:path";
 import { expect, test, type Page } from "@playwright/test";
 import { measureSync, openViewer, repoRoot, state, type FrameSync } from "../tests/hook";
@@ -21,7 +22,7 @@ async function upload(page: Page): Promise<{ id: string; uploadToFirstFrame: num
 
 test("upload to first frame, frame rate, sync over a whole playback", async ({ page }) => {
   test.skip(!existsSync(wav), `no speech file ${wav}`);
-  const results: Record<string, unknown> = { wav: basename(wav), viewport: "1280x800", renderer: "SwiftShader (software WebGL)" };
+  const results: Record<string, unknown> = { wav: basename(wav), viewport: "1280x800", renderer: "SwiftShader (software WebGL)", loadAverageAtStart: loadavg() };
   await openViewer(page);
   const { id, uploadToFirstFrame } = await upload(page);
   const take = await page.evaluate(async (tid) => (await fetch(`/api/takes/${tid}`)).json() as Promise<Record<string, unknown>>, id);
@@ -33,17 +34,17 @@ test("upload to first frame, frame rate, sync over a whole playback", async ({ p
   const windows: FrameSync[] = [];
   while (((await state(page)).audioTime ?? 0) < duration - 5.5 && !(await state(page)).audioPaused) windows.push(await measureSync(page, 5000));
   const pixelRatio = (await state(page)).pixelRatio;
-  const all = (k: keyof FrameSync) => windows.map((w) => w[k]);
+  const ms = (v: number) => Math.round(v * 10000) / 10;
   const summary = (ws: FrameSync[]) => ({
     windows: ws.length,
     frames: ws.reduce((a, w) => a + w.frames, 0),
     fpsMean: ws.reduce((a, w) => a + w.fps, 0) / Math.max(1, ws.length),
     fpsMin: Math.min(...ws.map((w) => w.fps)),
-    maxInFrameMs: 1000 * Math.max(...ws.map((w) => w.maxInFrame)),
-    maxBetweenMs: 1000 * Math.max(...ws.map((w) => w.maxBetween)),
-    meanBetweenMs: (1000 * ws.reduce((a, w) => a + w.meanBetween, 0)) / Math.max(1, ws.length),
+    // Per window quantiles: the worst window's median and p90, the overall max.
+    inFrameMs: { p50: ms(Math.max(...ws.map((w) => w.inFrame.p50))), p90: ms(Math.max(...ws.map((w) => w.inFrame.p90))), max: ms(Math.max(...ws.map((w) => w.inFrame.max))) },
+    betweenMs: { p50: ms(Math.max(...ws.map((w) => w.between.p50))), p90: ms(Math.max(...ws.map((w) => w.between.p90))), max: ms(Math.max(...ws.map((w) => w.between.max))), mean: ms(ws.reduce((a, w) => a + w.between.mean, 0) / Math.max(1, ws.length)) },
   });
-  results.playbackDefault = { ...summary(windows), pixelRatioAtEnd: pixelRatio, perWindowFps: all("fps") };
+  results.playbackDefault = { ...summary(windows), pixelRatioAtEnd: pixelRatio, perWindowFps: windows.map((w) => Math.round(w.fps * 10) / 10) };
 
   // The same take at full quality (MSAA, shadow map, full resolution), 15 s from the start.
   await page.goto(`/?quality=high#take=${id}`);
@@ -60,6 +61,7 @@ test("upload to first frame, frame rate, sync over a whole playback", async ({ p
   for (let k = 0; k < 2; k++) phone.push(await measureSync(page, 5000));
   results.playbackPhone = summary(phone);
 
+  results.loadAverageAtEnd = loadavg();
   console.log(JSON.stringify(results, null, 2));
   const out = resolve(repoRoot, "e2e/test-results");
   mkdirSync(out, { recursive: true });

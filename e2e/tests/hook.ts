@@ -50,13 +50,22 @@ export async function waitForTake(page: Page, timeout = 180_000): Promise<string
 export interface FrameSync {
   /** Frames looked at. */
   readonly frames: number;
-  /** max |animation time - audio.currentTime|, both read in the same animation frame, s. */
-  readonly maxInFrame: number;
-  /** The same, read at random moments between frames (includes the age of the frame on screen), s. */
-  readonly maxBetween: number;
-  readonly meanBetween: number;
+  /**
+   * |animation time - audio.currentTime| read in each animation frame right after the app drew
+   * it (so it includes the time the draw took), s: median, 90th percentile, max.
+   */
+  readonly inFrame: Quantiles;
+  /** The same read at random moments between frames: also the age of the frame on screen, s. */
+  readonly between: Quantiles;
   /** Frames drawn per second meanwhile. */
   readonly fps: number;
+}
+
+export interface Quantiles {
+  readonly p50: number;
+  readonly p90: number;
+  readonly max: number;
+  readonly mean: number;
 }
 
 /**
@@ -68,33 +77,31 @@ export async function measureSync(page: Page, ms: number): Promise<FrameSync> {
   return page.evaluate(async (duration) => {
     const hook = window.__gesticulate;
     if (!hook) throw new Error("no hook");
-    let frames = 0, maxInFrame = 0, maxBetween = 0, sumBetween = 0, ticks = 0;
+    const inFrame: number[] = [];
+    const between: number[] = [];
+    const stats = (v: number[]) => {
+      const s = [...v].sort((a, b) => a - b);
+      const q = (p: number) => s[Math.min(s.length - 1, Math.floor(p * s.length))] ?? 0;
+      return { p50: q(0.5), p90: q(0.9), max: s[s.length - 1] ?? 0, mean: s.reduce((a, b) => a + b, 0) / Math.max(1, s.length) };
+    };
     const r0 = hook.state().renderCount;
     const t0 = performance.now();
     await new Promise<void>((resolve) => {
       const onFrame = () => {
         const s = hook.state();
-        if (s.audioTime !== null && !s.audioPaused) {
-          frames++;
-          maxInFrame = Math.max(maxInFrame, Math.abs(s.time - s.audioTime));
-        }
+        if (s.audioTime !== null && !s.audioPaused) inFrame.push(Math.abs(s.time - s.audioTime));
         if (performance.now() - t0 < duration) requestAnimationFrame(onFrame);
         else resolve();
       };
       requestAnimationFrame(onFrame);
       const tick = () => {
         const s = hook.state();
-        if (s.audioTime !== null && !s.audioPaused) {
-          const e = Math.abs(s.time - s.audioTime);
-          maxBetween = Math.max(maxBetween, e);
-          sumBetween += e;
-          ticks++;
-        }
+        if (s.audioTime !== null && !s.audioPaused) between.push(Math.abs(s.time - s.audioTime));
         if (performance.now() - t0 < duration) setTimeout(tick, 7 + Math.random() * 20);
       };
       setTimeout(tick, 5);
     });
     const fps = ((hook.state().renderCount - r0) * 1000) / (performance.now() - t0);
-    return { frames, maxInFrame, maxBetween, meanBetween: ticks ? sumBetween / ticks : 0, fps };
+    return { frames: inFrame.length, inFrame: stats(inFrame), between: stats(between), fps };
   }, ms);
 }
