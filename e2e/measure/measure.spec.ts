@@ -11,23 +11,33 @@ import { measureSync, openViewer, repoRoot, state, type FrameSync } from "../tes
 
 const wav = process.env.MEASURE_WAV ? resolve(process.env.MEASURE_WAV) : resolve(repoRoot, "../shared/data/beat2/2_scott_0_1_1.wav");
 
-async function upload(page: Page): Promise<{ id: string; uploadToFirstFrame: number; t0: number }> {
-  const t0 = await page.evaluate(() => performance.now());
+async function upload(page: Page): Promise<{ id: string; uploadToFirstFrame: number; doneToFirstFrame: number }> {
+  // When the final SSE event arrived (the bar turns "done"), to split server time from the page's.
+  const t0 = await page.evaluate(() => {
+    const bar = document.getElementById("progress") as HTMLElement;
+    new MutationObserver(() => {
+      if (bar.dataset.state === "done" && !bar.dataset.doneAt) bar.dataset.doneAt = String(performance.now());
+    }).observe(bar, { attributes: true, attributeFilter: ["data-state"] });
+    return performance.now();
+  });
   await page.setInputFiles("#audio-input", wav);
   await expect.poll(async () => (await state(page)).takeId, { timeout: 800_000, intervals: [250] }).not.toBeNull();
   await expect.poll(async () => (await state(page)).firstFrameAt, { timeout: 10_000 }).not.toBeNull();
   const s = await state(page);
-  return { id: s.takeId as string, uploadToFirstFrame: ((s.firstFrameAt as number) - t0) / 1000, t0 };
+  const doneAt = Number(await page.locator("#progress").getAttribute("data-done-at"));
+  return { id: s.takeId as string, uploadToFirstFrame: ((s.firstFrameAt as number) - t0) / 1000, doneToFirstFrame: ((s.firstFrameAt as number) - doneAt) / 1000 };
 }
 
 test("upload to first frame, frame rate, sync over a whole playback", async ({ page }) => {
   test.skip(!existsSync(wav), `no speech file ${wav}`);
   const results: Record<string, unknown> = { wav: basename(wav), viewport: "1280x800", renderer: "SwiftShader (software WebGL)", loadAverageAtStart: loadavg() };
   await openViewer(page);
-  const { id, uploadToFirstFrame } = await upload(page);
+  const { id, uploadToFirstFrame, doneToFirstFrame } = await upload(page);
   const take = await page.evaluate(async (tid) => (await fetch(`/api/takes/${tid}`)).json() as Promise<Record<string, unknown>>, id);
   results.take = { id, duration: take.duration, frames: take.frames, words: take.words, segments: take.segments, timings: take.timings };
   results.uploadToFirstFrameSeconds = uploadToFirstFrame;
+  // Fetching the motion JSON and the WAV, parsing, the first draw.
+  results.doneEventToFirstFrameSeconds = doneToFirstFrame;
 
   // The whole playback, in 5 s windows, default quality (what a GPU-less kiosk gets).
   const duration = take.duration as number;

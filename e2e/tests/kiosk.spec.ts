@@ -30,6 +30,9 @@ test("kiosk: one button, record, autoplay, reset after idle", async ({ page }) =
   await expect.poll(async () => (await state(page)).kiosk, { timeout: 180_000, intervals: [500] }).toBe("playing");
   const s = await state(page);
   expect(s.takeId).not.toBeNull();
+  // The words as a caption, the spoken one highlighted as the audio goes.
+  await expect(page.locator("#kiosk-caption span")).not.toHaveCount(0);
+  await expect(page.locator("#kiosk-caption span.current")).toHaveCount(1, { timeout: 10_000 });
   await expect.poll(async () => (await state(page)).audioTime ?? 0, { timeout: 20_000 }).toBeGreaterThan(1.2);
   mkdirSync(imagesDir, { recursive: true });
   await page.screenshot({ path: resolve(imagesDir, "kiosk.png") });
@@ -42,6 +45,7 @@ test("kiosk: one button, record, autoplay, reset after idle", async ({ page }) =
   expect(after.sampleId).toBeNull();
   expect(after.takeId).toBeNull();
   await expect(page.locator("#kiosk-title")).toHaveText("Tap and speak");
+  await expect(page.locator("#kiosk-caption span")).toHaveCount(0);
   // Rest pose again: arms out level (T-pose).
   const [arm, hand] = await page.evaluate(() => [window.__gesticulate?.jointWorldPosition("LeftArm"), window.__gesticulate?.jointWorldPosition("LeftHand")]);
   expect(Math.abs((arm?.[1] ?? 0) - (hand?.[1] ?? 100))).toBeLessThan(1);

@@ -2,6 +2,7 @@
 import { el } from "./dom";
 import { IdleTimer, KIOSK_LABELS, type KioskOptions, type KioskPhase } from "./kiosk";
 import { STAGE_LABELS } from "./progress";
+import { spanAt, takeSpans, type Span } from "./timeline";
 import type { TakesPanel } from "./takesPanel";
 import type { Viewer } from "./viewer";
 
@@ -15,7 +16,12 @@ export class KioskMode {
     hint: el<HTMLSpanElement>("kiosk-hint"),
     bar: el<HTMLDivElement>("kiosk-progress"),
     fill: el<HTMLDivElement>("kiosk-progress-fill"),
+    caption: el<HTMLParagraphElement>("kiosk-caption"),
   };
+  /** The take's words under the stage, the one being spoken highlighted. */
+  private words: Span[] = [];
+  private wordEls: HTMLSpanElement[] = [];
+  private shownWord = -1;
 
   constructor(
     private readonly viewer: Viewer,
@@ -38,6 +44,7 @@ export class KioskMode {
       this.ui.fill.style.width = `${((p?.fraction ?? 1) * 100).toFixed(1)}%`;
       if (p?.stage) this.ui.hint.textContent = `${STAGE_LABELS[p.stage]}…`;
     };
+    takes.onTakeShown = () => this.setCaption();
     takes.audio.addEventListener("ended", () => {
       if (this.phase === "playing") this.set("finished");
     });
@@ -78,6 +85,28 @@ export class KioskMode {
     else this.set("ready");
   }
 
+  private setCaption(): void {
+    const m = this.viewer.player.current;
+    this.words = m ? takeSpans(m.words, []) : [];
+    this.wordEls = this.words.map((w) => {
+      const s = document.createElement("span");
+      s.textContent = w.label;
+      return s;
+    });
+    this.ui.caption.replaceChildren(...this.wordEls.flatMap((s, i) => (i ? [document.createTextNode(" "), s] : [s])));
+    this.shownWord = -1;
+  }
+
+  /** Every frame: highlight the word at the audio's time. */
+  frame(time: number): void {
+    if (!this.words.length) return;
+    const w = spanAt(this.words, time);
+    if (w === this.shownWord) return;
+    this.wordEls[this.shownWord]?.classList.remove("current");
+    this.wordEls[w]?.classList.add("current");
+    this.shownWord = w;
+  }
+
   private checkIdle(): void {
     const left = this.idle.remaining();
     if (this.phase === "finished" && left < 10) this.ui.hint.textContent = `Starting over in ${Math.ceil(left)} s`;
@@ -91,5 +120,8 @@ export class KioskMode {
     this.takes.cancelRecording();
     this.takes.clear();
     this.viewer.unload();
+    this.words = [];
+    this.wordEls = [];
+    this.ui.caption.replaceChildren();
   }
 }

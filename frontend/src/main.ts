@@ -33,10 +33,12 @@ const kiosk = kioskOptions(location.search);
 const samples = new SamplesPanel(viewer, showMessage, nextToken);
 const library = new LibraryPanel(viewer, showMessage, nextToken);
 const takes = new TakesPanel(viewer, timeline, showMessage, nextToken, kiosk.enabled ? kiosk.maxRecordSeconds : 60);
+const kioskMode = kiosk.enabled ? new KioskMode(viewer, takes, kiosk) : null;
 
 let shownId: string | null = null;
 viewer.onFrame = (time, playing) => {
   timeline.update(time, playing);
+  kioskMode?.frame(time);
   if (viewer.currentId === shownId) return;
   // Something else plays now: mark it in the lists, and drop what belonged to the last one.
   shownId = viewer.currentId;
@@ -127,7 +129,6 @@ el<HTMLInputElement>("avatar-input").addEventListener("change", (ev) => {
 
 // ---- start ----------------------------------------------------------------------------
 
-const kioskMode = kiosk.enabled ? new KioskMode(viewer, takes, kiosk) : null;
 
 installTestHook({
   state: () => {
