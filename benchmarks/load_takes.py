@@ -118,6 +118,7 @@ def _children(pid: int) -> list[int]:
 @dataclass
 class Run:
     latencies: list[float] = field(default_factory=list)
+    timings: list[dict[str, float]] = field(default_factory=list)  # per done take, seconds per stage
     done: int = 0
     failed: list[str] = field(default_factory=list)
     busy_retries: int = 0
@@ -156,6 +157,7 @@ def _one_take(url: str, audio: bytes, deadline: float, run: Run) -> None:
             if final == "done":
                 run.done += 1
                 run.latencies.append(time.monotonic() - t0)
+                run.timings.append(data.get("timings", {}))
             else:
                 run.failed.append(f"{take_id}: {final or 'no final event'} {data.get('error') if final else ''}")
 
@@ -244,9 +246,11 @@ def main() -> int:
         "speech_s_per_wall_s": round(run.done * args.seconds / wall, 2),
         "health_p50_ms": round(statistics.median(run.health_ms), 1), "health_p95_ms": round(_percentile(run.health_ms, 0.95), 1),
         "health_max_ms": round(max(run.health_ms), 1), "health_samples": len(run.health_ms),
-        "health_errors": run.health_errors,
+        "health_over_100ms": sum(ms > 100 for ms in run.health_ms), "health_errors": run.health_errors,
         "server_vmhwm_mb": round(hwm_kb / 1024), "peak_total_rss_mb": round(run.peak_total_kb / 1024),
         "cpus": os.cpu_count(),
+        "mean_stage_s": {k: round(statistics.mean(t.get(k, 0.0) for t in run.timings), 2)
+                         for k in (run.timings[0] if run.timings else {})},
     }
     print(f"{figures['completed']}/{args.takes} takes of {args.seconds:g} s speech completed, {args.concurrency} at a time, "
           f"{figures['workers']} workers, {os.cpu_count()} CPUs, in {figures['wall_s']} s"
@@ -254,9 +258,11 @@ def main() -> int:
     print(f"take latency (POST to final event): p50 {figures['latency_p50_s']} s, p95 {figures['latency_p95_s']} s, "
           f"max {figures['latency_max_s']} s; 503 retries {run.busy_retries}")
     print(f"/api/health during the run: p50 {figures['health_p50_ms']} ms, p95 {figures['health_p95_ms']} ms, "
-          f"max {figures['health_max_ms']} ms ({len(run.health_ms)} samples)")
+          f"max {figures['health_max_ms']} ms ({len(run.health_ms)} samples, {figures['health_over_100ms']} over 100 ms)")
     print(f"peak memory: server VmHWM {figures['server_vmhwm_mb']} MB; server + recognition subprocesses "
           f"{figures['peak_total_rss_mb']} MB (RSS sampled every 0.2 s)")
+    print("mean seconds per stage of a take (in its worker): "
+          + ", ".join(f"{k} {v}" for k, v in figures["mean_stage_s"].items()))
     for failure in run.failed:
         print(f"failed: {failure}")
     for error in run.health_errors:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import time
 
 import pytest
@@ -45,3 +47,22 @@ def test_queue_full_is_503_with_retry_after_and_health_stays_quick(client, speec
 
     assert wait_finished(client, second.json()["id"])["status"] == "done"
     assert post_take(client, speech, transcript="hello").status_code == 202  # room again
+
+
+def test_a_worker_process_that_dies_fails_its_take_and_is_replaced(client, speech):
+    from gesticulate.server.synth_process import CRASHED
+
+    pool = client.app.state.pool
+    take = post_take(client, espeak(LONG)).json()
+    deadline = time.monotonic() + 30
+    while client.get(f"/api/takes/{take['id']}").json()["status"] != "running" and time.monotonic() < deadline:
+        time.sleep(0.02)
+    pid = pool.processes[0].pid
+    os.kill(pid, signal.SIGKILL)  # as if the native code of a take crashed
+    failed = wait_finished(client, take["id"])
+    assert failed["status"] == "failed" and failed["error"] == CRASHED
+    assert client.get("/api/health").json()["status"] == "ok"
+    again = post_take(client, speech, transcript="hello there")
+    assert again.status_code == 202
+    assert wait_finished(client, again.json()["id"], timeout=120)["status"] == "done"
+    assert pool.processes[0].pid != pid

@@ -105,6 +105,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app = FastAPI(title="Gesticulate", version=__version__, description="Speech in, 3D gestures out.", lifespan=lifespan)
     app.state.settings = settings
+    app.state.pool = pool
     app.add_middleware(NoSniff)
     if settings.cors_origins:
         app.add_middleware(CORSMiddleware, allow_origins=list(settings.cors_origins), allow_methods=["GET", "POST", "DELETE"],

@@ -45,6 +45,7 @@ class SynthProcess:
         self._command = [sys.executable, "-m", "gesticulate.server.synth_process", str(models_dir), str(threads),
                          str(os.getpid())]
         self._proc: subprocess.Popen[str] | None = None
+        self._stopped = False
 
     @property
     def pid(self) -> int | None:
@@ -78,12 +79,14 @@ class SynthProcess:
             if message["type"] != "progress":
                 return message
             progress(message["stage"], float(message["fraction"]))
-        log.error("synthesis process %s stopped (status %s) during take %s", self.pid, self._proc.wait(), job["take"])
-        self._restart()
+        if not self._stopped:
+            log.error("synthesis process %s stopped (status %s) during take %s", self.pid, self._proc.wait(), job["take"])
+            self._restart()
         return {"type": "failed", "error": CRASHED}
 
     def stop(self, timeout: float) -> None:
         """Ask it to exit (end of its stdin), then kill it if it is still busy after `timeout`."""
+        self._stopped = True
         if self._proc is None:
             return
         if self._proc.stdin is not None:
@@ -95,6 +98,8 @@ class SynthProcess:
             self._proc.wait()
 
     def _restart(self) -> None:
+        if self._stopped:
+            return
         if self._proc is not None and self._proc.poll() is None:
             self._proc.kill()
             self._proc.wait()

@@ -61,7 +61,7 @@ def too_large(max_bytes: int) -> str:
 
 
 async def read_take_form(request: Request, max_bytes: int) -> TakeForm:
-    check_request_head(request, max_bytes)
+    """The form of a request whose head passed `check_request_head`."""
     parser = MultiPartParser(request.headers, limited(request.stream(), max_bytes), max_files=2, max_fields=16,
                              max_part_size=_MAX_FIELD_BYTES)
     try:
