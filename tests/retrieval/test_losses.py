@@ -80,3 +80,42 @@ def test_ema_moves_teacher_towards_student() -> None:
     before = float((t.weight - s.weight).detach().abs().sum())
     ema_update(t, s, 0.9)
     assert float((t.weight - s.weight).detach().abs().sum()) == pytest.approx(0.9 * before, rel=1e-5)
+
+
+def test_same_type_units_are_soft_positives() -> None:
+    from gesticulate.retrieval.losses import segment_targets
+
+    types = torch.tensor([0, 0, 1, 2])
+    t = segment_targets(types, 4, 0.5)
+    assert torch.allclose(t.sum(-1), torch.ones(4))
+    assert t[0, 0] == pytest.approx(2 / 3) and t[0, 1] == pytest.approx(1 / 3) and t[0, 2] == 0 and t[2, 2] == 1
+    assert torch.equal(segment_targets(types, 4, 0.0), torch.eye(4))
+    # Two units of one type speaking the same sentence: exact-unit InfoNCE prefers a speech embedding that singles
+    # out its own unit; with the type's units as equal positives, one that sits between both is better.
+    m = _unit(torch.tensor([[1.0, 0.3], [1.0, -0.3], [-1.0, 1.0], [-1.0, -1.0]]))
+    between, single = m.clone(), m.clone()
+    between[:2] = _unit(torch.tensor([[1.0, 0.0], [1.0, 0.0]]))
+    single[:2] = m[:2]
+    even = segment_targets(types, 4, 1.0)
+    loss = {(k, n): float(segment_infonce(segment_logits(s, m, 0.1), t))
+            for k, s in (("between", between), ("single", single)) for n, t in (("hard", None), ("soft", even))}
+    assert loss["single", "hard"] < loss["between", "hard"] and loss["between", "soft"] < loss["single", "soft"]
+
+
+def test_bank_loss_counts_every_unit_and_its_type() -> None:
+    from gesticulate.retrieval.losses import bank_infonce
+
+    bank = _unit(torch.tensor([[1.0, 0.0], [0.9, 0.1], [0.0, 1.0], [-1.0, 0.0]]))
+    bank_types = torch.tensor([0, 0, 1, 2])
+    units = torch.tensor([0, 2])
+    right = bank[units]
+    wrong = bank[torch.tensor([3, 0])]
+    args = (bank, units, bank_types, 0.1, 0.5)
+    assert float(bank_infonce(right, *args)) < float(bank_infonce(wrong, *args))
+    # With the type's other unit as a full positive, a query between the two beats one on its own unit; not without.
+    between, single, one = _unit(bank[:1] + bank[1:2]), bank[:1], torch.tensor([0])
+
+    def loss(q: torch.Tensor, w: float) -> float:
+        return float(bank_infonce(q, bank, one, bank_types, 0.05, w))
+
+    assert loss(between, 1.0) < loss(single, 1.0) and loss(single, 0.0) < loss(between, 0.0)

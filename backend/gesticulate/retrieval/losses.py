@@ -17,10 +17,33 @@ def segment_logits(speech: Tensor, motion: Tensor, tau: float) -> Tensor:
     return speech @ motion.T / tau
 
 
-def segment_infonce(logits: Tensor) -> Tensor:
-    """Eq. 2, symmetric: the matching pair against the rest of the batch, both ways."""
-    target = torch.arange(len(logits), device=logits.device)
-    return 0.5 * (F.cross_entropy(logits, target) + F.cross_entropy(logits.T, target))
+def segment_targets(types: Tensor | None, n: int, type_positive: float) -> Tensor:
+    """(n, n) target distributions of eq. 2: the matching pair, plus other units of the same type with weight
+    ``type_positive`` (soft positives), each row normalised."""
+    eye = torch.eye(n)
+    if types is None or type_positive <= 0:
+        return eye
+    same = (types[:, None] == types[None, :]).float() - eye
+    t = eye + type_positive * same
+    return t / t.sum(-1, keepdim=True)
+
+
+def segment_infonce(logits: Tensor, targets: Tensor | None = None) -> Tensor:
+    """Eq. 2, symmetric: the matching pair against the rest of the batch, both ways (soft targets where given)."""
+    if targets is None:
+        target = torch.arange(len(logits), device=logits.device)
+        return 0.5 * (F.cross_entropy(logits, target) + F.cross_entropy(logits.T, target))
+    return 0.5 * (F.cross_entropy(logits, targets) + F.cross_entropy(logits.T, targets.T))
+
+
+def bank_infonce(speech: Tensor, bank: Tensor, units: Tensor, bank_types: Tensor, tau: float, type_positive: float) -> Tensor:
+    """Speech segments against the momentum encoder's embeddings of every library unit (a MoCo/ALBEF-style bank):
+    the batch alone holds about 20 of the 86 types, the bank all of them. Soft targets as ``segment_targets``."""
+    lg = speech @ bank.T / tau  # (B, units)
+    eye = F.one_hot(units, len(bank)).float()
+    same = (bank_types[units][:, None] == bank_types[None, :]).float() - eye
+    t = eye + max(type_positive, 0.0) * same
+    return F.cross_entropy(lg, t / t.sum(-1, keepdim=True))
 
 
 def frame_masks(valid: Tensor, pos_window: int, neg_window: int) -> tuple[Tensor, Tensor]:
@@ -73,11 +96,12 @@ class LossParts:
 def total_loss(
     cfg: LossConfig,
     s_frames: Tensor, s_seg: Tensor, m_frames: Tensor, m_seg: Tensor, valid: Tensor,
-    teacher: tuple[Tensor, Tensor, Tensor, Tensor] | None = None,
+    teacher: tuple[Tensor, Tensor, Tensor, Tensor] | None = None, types: Tensor | None = None,
 ) -> LossParts:
-    """Eqs. 2-8. ``teacher`` is the momentum encoders' (s_frames, s_seg, m_frames, m_seg), without gradient."""
+    """Eqs. 2-8. ``teacher`` is the momentum encoders' (s_frames, s_seg, m_frames, m_seg), without gradient;
+    ``types`` (B,) the batch's gesture types, for the soft same-type positives of the segment loss."""
     seg_lg = segment_logits(s_seg, m_seg, cfg.tau)
-    l_seg = segment_infonce(seg_lg)
+    l_seg = segment_infonce(seg_lg, segment_targets(types, len(seg_lg), cfg.type_positive))
     zero = s_seg.new_zeros(())
     if cfg.frame_level:
         pos, cand = frame_masks(valid, cfg.pos_window, cfg.neg_window)

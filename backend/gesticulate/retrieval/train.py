@@ -14,7 +14,7 @@ import torch
 from gesticulate.retrieval.batches import Batch, MotionStats, make_batch, unique_unit_batches
 from gesticulate.retrieval.config import RetrievalConfig
 from gesticulate.retrieval.data import RetrievalData
-from gesticulate.retrieval.losses import ema_update, total_loss
+from gesticulate.retrieval.losses import bank_infonce, ema_update, total_loss
 from gesticulate.retrieval.model import RetrievalModel
 
 CHECKPOINT = "checkpoint.pt"
@@ -53,6 +53,8 @@ def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int =
     stats = MotionStats.of(data.motion, cfg.model.motion_pca)
     model = RetrievalModel(cfg.model)
     teacher = copy.deepcopy(model).requires_grad_(False) if cfg.loss.distill else None
+    bank_types = torch.from_numpy(data.type_of)
+    bank = _motion_bank(teacher if teacher is not None else model, data, stats) if cfg.loss.bank > 0 else None
     opt = torch.optim.AdamW(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
     deadline = time.time() + 60 * tc.minutes
     t0 = time.time()
@@ -67,26 +69,35 @@ def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int =
             lr = tc.lr * min(1.0, (step + 1) / 100) * 0.5 * (1 + np.cos(np.pi * min(frac, 1.0)))
             for g in opt.param_groups:
                 g["lr"] = lr
-            x = _tensors(make_batch(data, items, stats, rng, tc.augment, tc.crop))
+            b = make_batch(data, items, stats, rng, tc.augment, tc.crop)
+            x = _tensors(b)
             model.train()
             enc = _encode(model, *x)
             tenc = None
             if teacher is not None:
                 with torch.no_grad():
                     tenc = _encode(teacher, *x)
-            parts = total_loss(cfg.loss, *enc, x[4], tenc)
+            units = torch.from_numpy(b.units)
+            parts = total_loss(cfg.loss, *enc, x[4], tenc, torch.from_numpy(b.types))
+            loss, l_bank = parts.total, None
+            if bank is not None:
+                bank[units] = (tenc if tenc is not None else enc)[3].detach()
+                l_bank = bank_infonce(enc[1], bank, units, bank_types, cfg.loss.tau, cfg.loss.type_positive)
+                loss = loss + cfg.loss.bank * l_bank
             opt.zero_grad(set_to_none=True)
-            parts.total.backward()
+            loss.backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
             opt.step()
             if teacher is not None:
                 ema_update(teacher, model, cfg.loss.momentum)
-            v = float(parts.total.detach())
+            v = float(loss.detach())
             loss_avg = v if np.isnan(loss_avg) else 0.95 * loss_avg + 0.05 * v
             step += 1
             if step % log_every == 0:
                 rec = {"step": step, "s": round(time.time() - t0, 1), "loss": round(loss_avg, 4), "lr": round(lr, 6)}
                 rec |= {k: round(float(getattr(parts, k).detach()), 4) for k in ("seg", "frame", "kl_seg", "kl_frame")}
+                if l_bank is not None:
+                    rec["bank"] = round(float(l_bank.detach()), 4)
                 log.write(json.dumps(rec) + "\n")
                 log.flush()
     seconds = time.time() - t0
@@ -97,6 +108,13 @@ def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int =
     (out / "result.json").write_text(json.dumps({"steps": step, "seconds": round(seconds, 1), "final_loss": loss_avg}) + "\n")
     log.close()
     return TrainResult(step, seconds, loss_avg, out)
+
+
+@torch.no_grad()
+def _motion_bank(model: RetrievalModel, data: RetrievalData, stats: MotionStats) -> torch.Tensor:
+    """(units, seg_dim) segment embeddings of every unit's whole motion; batches then refresh their rows."""
+    model.eval()
+    return torch.cat([model.motion(torch.from_numpy(stats.apply(m))[None])[1] for m in data.motion])
 
 
 def load_model(folder: Path) -> tuple[RetrievalConfig, RetrievalModel, MotionStats]:
