@@ -68,3 +68,23 @@ def test_batches_never_repeat_a_unit_and_cover_the_epoch() -> None:
     batches = unique_unit_batches(data, list(range(len(items))), 8, rng)
     assert sorted(i for b in batches for i in b) == list(range(len(items)))
     assert all(len({items[i].unit for i in b}) == len(b) <= 8 for b in batches)
+
+
+def test_ceilings_count_what_an_ambiguous_sentence_allows() -> None:
+    from gesticulate.retrieval.data import Item, RetrievalData
+    from gesticulate.retrieval.evaluate import ceilings
+
+    # One held-out sentence spoken by units of types A, B, A; the two A units differ in length from each other.
+    items = [Item(u, 0, "same words", "v", 0, 100, 0, "test") for u in range(3)]
+    motion = [np.zeros((n, 4), np.float16) for n in (10, 10, 20)]
+    data = RetrievalData(items, [], {}, motion, [], [], [], np.zeros((0, 384)), [], np.zeros((0, 384)), ["a", "b", "c"],
+                         ["A", "B", "A"], [(), (), ()])
+    c = ceilings(data)
+    assert c["type_top1"] == 2 / 3 and c["top1_text_only"] == 1 / 3 and c["top1_text_and_length"] == 2 / 3
+
+
+def test_unit_texts_split_description_into_gloss() -> None:
+    from gesticulate.retrieval.data import unit_texts
+
+    d = "Raises the left hand: I volunteer, I have a question. (style active, take 001)"
+    assert unit_texts(d, ("raise", "hand")) == (d, "I volunteer, I have a question.", "raise hand")

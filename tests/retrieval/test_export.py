@@ -58,3 +58,19 @@ def test_config_round_trips_through_json(tmp_path) -> None:
     cfg.save(tmp_path / "c.json")
     assert RetrievalConfig.load(tmp_path / "c.json") == cfg
     assert not cfg.loss.distill and cfg.loss.lam4 == 0.8 and cfg.loss.lam1 == cfg.loss.lam2 == 0.7
+
+
+def test_time_features_tell_frames_apart_and_respect_padding() -> None:
+    from gesticulate.retrieval.model import TimeFeatures
+
+    tf = TimeFeatures((0.5, 2.0), 8)
+    x = torch.zeros(2, 50, 3)
+    pad = torch.zeros(2, 50, dtype=torch.bool)
+    pad[1, 30:] = True
+    with torch.no_grad():
+        f = tf(x, pad)
+        short = tf(torch.zeros(1, 30, 3), None)
+    assert f.shape == (2, 8, 50)
+    # A padded clip gives the features of the same clip without padding (time to the end counts valid frames).
+    torch.testing.assert_close(f[1, :, :30], short[0])
+    assert not torch.allclose(f[0, :, 10], f[0, :, 20])

@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 
 from gesticulate.audio.features import normalize
 from gesticulate.retrieval.augment import AugmentConfig, augment_speech, stretch_index, take
-from gesticulate.retrieval.data import FPS, RetrievalData, frame_text
+from gesticulate.retrieval.data import FPS, RetrievalData, frame_text, spread_words
 from gesticulate.transcript.words import Word
 
 
@@ -21,6 +21,7 @@ class Batch:
     motion: NDArray[np.float32]  # (B, T, D)
     valid: NDArray[np.bool_]  # (B, T)
     units: NDArray[np.int64]
+    types: NDArray[np.int64]
 
 
 @dataclass(frozen=True)
@@ -70,27 +71,33 @@ def sample(
     a, m = a[:n], m[:n]
     ws = data.words[item] if words is None else words
     vecs = data.word_vecs[data.sentence_of[item]] if word_vecs is None else word_vecs
+    sent = np.asarray(data.sent_emb[data.sentence_of[item]] if sentence is None else sentence, np.float32)
     scale = 1.0
     if rng is not None and aug is not None:
+        if data.alt_texts and ws and rng.random() < aug.p_alt_text:
+            # Few distinct training sentences per type: now and then the unit's library text (description, gloss
+            # or keywords) stands in for the sentence, spread over the same voiced span, so that the speech tower
+            # learns the type's meaning rather than its three sentences.
+            k = int(rng.integers(len(data.alt_texts[it.unit])))
+            ws = spread_words(data.alt_texts[it.unit][k], (ws[0].start, ws[-1].end))
+            vecs, sent = data.alt_vecs[it.unit][k], data.alt_emb[it.unit][k].astype(np.float32)
         if rng.random() < aug.p_speed:
             scale = float(rng.uniform(*aug.speed))
             idx = stretch_index(n, scale)
             a, m = take(a, idx), take(m, idx)
         a = augment_speech(a, aug, rng)
-        if word_drop > 0 and len(vecs):
-            vecs = vecs * (rng.random(len(vecs)) >= word_drop)[:, None]  # stands in for ASR misses
+        if len(vecs):
+            rms = np.sqrt((vecs**2).mean(1, keepdims=True))
+            vecs = vecs + aug.word_noise * rms * rng.normal(size=vecs.shape).astype(np.float32)
+            if word_drop > 0:
+                vecs = vecs * (rng.random(len(vecs)) >= word_drop)[:, None]  # stands in for ASR misses
     ws = [Word(w.text, w.start / scale, w.end / scale) for w in ws]
     t = frame_text(ws, vecs, len(a), FPS) if len(vecs) else np.zeros((len(a), 384), np.float32)
     a = normalize(a)
     if crop is not None and len(a) > crop:
         s = int(rng.integers(0, len(a) - crop + 1)) if rng is not None else (len(a) - crop) // 2
         a, t, m = a[s : s + crop], t[s : s + crop], m[s : s + crop]
-    sent = np.asarray(data.sent_emb[data.sentence_of[item]] if sentence is None else sentence, np.float32)
     if rng is not None and aug is not None:
-        # Few distinct training sentences per type: swap in the unit's description now and then and
-        # jitter the embedding, so the sentence branch learns the meaning rather than the sentence.
-        if rng.random() < aug.p_description:
-            sent = data.desc_emb[it.unit].astype(np.float32)
         sent = sent + rng.normal(0.0, aug.sentence_noise, sent.shape).astype(np.float32)
         sent = sent / max(float(np.linalg.norm(sent)), 1e-6)
     return a, t, sent, m
@@ -109,6 +116,7 @@ def make_batch(
         audio=pad([p[0] for p in parts], length), text=pad([p[1] for p in parts], length),
         sentence=np.stack([p[2] for p in parts]), motion=pad([p[3] for p in parts], length), valid=valid,
         units=np.array([data.items[i].unit for i in items], dtype=np.int64),
+        types=data.type_of[[data.items[i].unit for i in items]],
     )
 
 

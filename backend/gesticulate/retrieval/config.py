@@ -26,6 +26,8 @@ class ModelConfig:
     max_frames: int = 256  # positional table length after the high branch's 2x downsampling (= 512 input frames)
     use_audio: bool = True  # ablation: without the audio branch
     use_sentence: bool = True  # ablation: without the sentence-embedding (CLIP-role) branch
+    use_length: bool = True  # the clip's log length enters both segment embeddings
+    time_periods: tuple[float, ...] = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0)  # seconds; frame-level time features (() for none)
 
 
 @dataclass(frozen=True)
@@ -41,16 +43,21 @@ class LossConfig:
     momentum: float = 0.995  # EMA of the teacher
     distill: bool = True  # ablation: without momentum distillation (lam4 = 1)
     frame_level: bool = True  # ablation: without the frame level (segment loss only)
+    # Weight of another unit of the same type as a soft positive in eq. 2 (the paper's exact-unit InfoNCE: 0).
+    # Units of a type share their example sentences, so treating them as negatives asks the speech tower
+    # to tell identical sentences apart.
+    type_positive: float = 0.5
+    bank: float = 0.5  # weight of ``bank_infonce`` added to the total (0: in-batch negatives only, as the paper)
 
 
 @dataclass(frozen=True)
 class TrainConfig:
     minutes: float = 10.0
     max_steps: int = 4000
-    batch: int = 16
+    batch: int = 24
     lr: float = 2e-3
     weight_decay: float = 0.01
-    crop: int = 320  # longest training clip in frames (random crop beyond)
+    crop: int = 200  # longest training clip in frames (random crop beyond)
     threads: int = 2
     seed: int = 0
     augment: AugmentConfig = field(default_factory=AugmentConfig)

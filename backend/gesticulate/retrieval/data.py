@@ -18,7 +18,7 @@ import subprocess
 import wave
 import zlib
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -194,6 +194,25 @@ class RetrievalData:
     unit_ids: list[str]
     unit_types: list[str]
     unit_keywords: list[tuple[str, ...]]
+    alt_texts: list[tuple[str, ...]] = field(default_factory=list)  # per unit: its library texts (``unit_texts``)
+    alt_emb: list[NDArray] = field(default_factory=list)  # per unit (texts, 384) sentence embeddings of those
+    alt_vecs: list[list[NDArray]] = field(default_factory=list)  # per unit, per text (words, 384) word features
+
+    @property
+    def type_of(self) -> NDArray[np.int64]:
+        """Per unit, the index of its type among the sorted type names."""
+        names = sorted(set(self.unit_types))
+        index = {t: i for i, t in enumerate(names)}
+        return np.array([index[t] for t in self.unit_types], dtype=np.int64)
+
+
+def unit_texts(description: str, keywords: tuple[str, ...]) -> tuple[str, ...]:
+    """The library's own words for a unit, used as extra training text: the description, its gloss (what follows
+    the colon, without the provenance in brackets) and the keywords. About three example sentences per type are
+    too few for the speech tower to learn what a type means; these add the library's wording of the same meaning."""
+    head = description.split("(")[0].strip()
+    gloss = head.split(":", 1)[1].strip() if ":" in head else head
+    return description, gloss, " ".join(keywords)
 
 
 def build(workers: int = 2, out: Path = BUILD_DIR, limit: int | None = None) -> Path:
@@ -241,6 +260,35 @@ def build(workers: int = 2, out: Path = BUILD_DIR, limit: int | None = None) -> 
     return out
 
 
+ALT_FILE = "alt_text.npz"
+
+
+def _alt_text(folder: Path, unit_ids: list[str]) -> tuple[list[tuple[str, ...]], list[NDArray], list[list[NDArray]]]:
+    """Embeddings of every unit's ``unit_texts``, cached beside the data (rebuilt when the texts change)."""
+    from gesticulate.library import load_library
+
+    lib = load_library()
+    texts = [unit_texts(u.description, tuple(u.keywords)) for u in (lib.get(uid) for uid in unit_ids)]
+    flat = [t for ts in texts for t in ts]
+    path = folder / ALT_FILE
+    cached = None
+    if path.is_file():
+        with np.load(path) as z:
+            if z["texts"].tolist() == flat:
+                cached = (z["emb"], z["vecs"], z["vec_len"])
+    if cached is None:
+        from gesticulate.text.encoder import TextEncoder
+
+        enc = TextEncoder()
+        vecs = [enc.word_features(normalize_text(t)) if normalize_text(t) else np.zeros((0, 384), np.float32) for t in flat]
+        cached = (enc.embed(flat), np.concatenate(vecs).astype(np.float16), np.array([len(v) for v in vecs]))
+        np.savez(path, texts=np.array(flat), emb=cached[0], vecs=cached[1], vec_len=cached[2])
+    emb, vecs, lens = cached
+    per = _split(vecs.astype(np.float32), lens)
+    k = len(texts[0]) if texts else 0
+    return texts, [emb[i * k : (i + 1) * k] for i in range(len(texts))], [per[i * k : (i + 1) * k] for i in range(len(texts))]
+
+
 def _split(flat: NDArray, lengths: NDArray) -> list[NDArray]:
     return np.split(flat, np.cumsum(lengths)[:-1]) if len(lengths) else []
 
@@ -256,12 +304,14 @@ def load(folder: Path = BUILD_DIR) -> RetrievalData:
     test_lens = arr["audio_len"][arr["noisy_idx"]]
     noisy = dict(zip(arr["noisy_idx"].tolist(), _split(arr["noisy"], test_lens), strict=True))
     words = [spread_words(it.text, (float(a), float(b))) for it, (a, b) in zip(items, arr["spans"], strict=True)]
+    unit_ids = [u["id"] for u in meta["units"]]
+    alt_texts, alt_emb, alt_vecs = _alt_text(folder, unit_ids)
     return RetrievalData(
         items=items, audio=audio, noisy=noisy, motion=_split(arr["motion"], arr["motion_len"]), words=words,
         sentences=sentences, sentence_of=[index[it.text] for it in items], sent_emb=arr["sent_emb"],
         word_vecs=_split(arr["word_vecs"], arr["word_len"]), desc_emb=arr["desc_emb"],
-        unit_ids=[u["id"] for u in meta["units"]], unit_types=[u["type"] for u in meta["units"]],
-        unit_keywords=[tuple(u["keywords"]) for u in meta["units"]],
+        unit_ids=unit_ids, unit_types=[u["type"] for u in meta["units"]],
+        unit_keywords=[tuple(u["keywords"]) for u in meta["units"]], alt_texts=alt_texts, alt_emb=alt_emb, alt_vecs=alt_vecs,
     )
 
 

@@ -98,6 +98,31 @@ def log_length(x: Tensor, pad: Tensor | None) -> Tensor:
     return torch.log(ones.sum(1) / 30.0)
 
 
+class TimeFeatures(nn.Module):
+    """Sinusoids of the time since the clip's start and until its end, plus the fraction elapsed, per frame.
+
+    The library's speech was synthesised on its own and only timed to last as long as its gesture, so the
+    one thing a speech frame and a motion frame of a pair share is where in the clip they fall; convolutions
+    alone see that only near the edges. Computed from the data so that ONNX keeps the length dynamic.
+    """
+
+    def __init__(self, periods: tuple[float, ...], width: int) -> None:
+        super().__init__()
+        self.register_buffer("omega", 2 * math.pi / torch.tensor(periods, dtype=torch.float32))
+        self.proj = nn.Conv1d(4 * len(periods) + 1, width, 1)
+
+    def forward(self, x: Tensor, pad: Tensor | None) -> Tensor:  # x (B, T, C) -> (B, width, T)
+        ones = x[..., :1] * 0 + 1
+        if pad is not None:
+            ones = ones.masked_fill(pad[..., None], 0.0)
+        idx = ones.cumsum(1) - 1  # (B, T, 1) frame index; padding repeats the last valid one
+        n = ones.sum(1, keepdim=True)
+        t, r = idx / 30.0, (n - 1 - idx) / 30.0
+        f = torch.cat([torch.sin(t * self.omega), torch.cos(t * self.omega), torch.sin(r * self.omega),
+                       torch.cos(r * self.omega), idx / n.clamp(min=1)], dim=-1)
+        return self.proj(f.transpose(1, 2))
+
+
 def _down_pad(pad: Tensor | None, n: int) -> Tensor | None:
     """The padding mask after a stride-2 conv (n frames out): a frame is padding where its first source frame is."""
     return None if pad is None else pad[:, ::2][:, :n]
@@ -113,28 +138,46 @@ class SpeechEncoder(nn.Module):
             self.audio_in = nn.Conv1d(cfg.audio_dim, w, 5, padding=2)
             self.audio_front = nn.Sequential(ConvBlock(w, 5), ConvBlock(w, 5))
         self.fuse = nn.Sequential(nn.Conv1d(2 * w if cfg.use_audio else w, w, 3, padding=1), ConvBlock(w), ConvBlock(w))
+        self.time = TimeFeatures(cfg.time_periods, w) if cfg.time_periods else None
+        self.frame_head = ConvBlock(w)
         self.frame_out = nn.Conv1d(w, cfg.frame_dim, 1)
-        self.down = nn.Conv1d(w, w, 4, stride=2, padding=1)
-        self.high = ClsTransformer(w, cfg.heads, cfg.speech_layers, cfg.max_frames)
-        if cfg.use_sentence:
-            self.sentence = nn.Sequential(nn.Dropout(0.2), nn.Linear(cfg.text_dim, w), nn.GELU(), nn.Linear(w, w))
-        self.seg_out = nn.Linear((2 * w if cfg.use_sentence else w) + 1, cfg.seg_dim)
+        # Segment level: a sum of linear heads. The text heads stay linear on MiniLM's own spaces because about
+        # three training sentences per type are far too few to learn a non-linear text map that carries over to
+        # new sentences (an MLP there mapped every unseen sentence to one spot).
+        self.words = nn.Linear(cfg.text_dim, cfg.seg_dim)  # max over frames: which words were said, wherever
+        if cfg.use_audio:  # audio high level: a transformer with CLS over the audio front (Wav2Vec2's role)
+            self.down = nn.Conv1d(w, w, 4, stride=2, padding=1)
+            self.high = ClsTransformer(w, cfg.heads, cfg.speech_layers, cfg.max_frames)
+            self.audio_out = nn.Linear(w, cfg.seg_dim)
+        if cfg.use_sentence:  # the CLIP-role branch
+            self.sentence = nn.Sequential(nn.Dropout(0.3), nn.Linear(cfg.text_dim, cfg.seg_dim))
+        if cfg.use_length:
+            self.length = nn.Linear(1, cfg.seg_dim)
 
     def forward(self, audio: Tensor, text: Tensor, sentence: Tensor, pad: Tensor | None = None) -> tuple[Tensor, Tensor]:
         """audio (B, T, 44), text (B, T, 384), sentence (B, 384) -> frames (B, T, frame_dim), segment (B, seg_dim)."""
         parts = [self.text_in(text).transpose(1, 2)]
+        au = None
         if self.cfg.use_audio:
-            parts.append(self.audio_front(self.audio_in(audio.transpose(1, 2))))
+            au = self.audio_front(self.audio_in(audio.transpose(1, 2)))
+            parts.append(au)
         h = self.fuse(torch.cat(parts, dim=1))
         if pad is not None:
             h = h.masked_fill(pad[:, None, :], 0.0)
-        frames = F.normalize(self.frame_out(h).transpose(1, 2), dim=-1)
-        d = self.down(h).transpose(1, 2)
-        cls = self.high(d, _down_pad(pad, d.shape[1]))
+        hf = h if self.time is None else h + self.time(text, pad)
+        frames = F.normalize(self.frame_out(self.frame_head(hf)).transpose(1, 2), dim=-1)
+        wv = self.words(text)
+        if pad is not None:
+            wv = wv.masked_fill(pad[..., None], -1e4)
+        seg = wv.amax(1)
+        if au is not None:
+            d = self.down(au).transpose(1, 2)
+            seg = seg + self.audio_out(self.high(d, _down_pad(pad, d.shape[1])))
         if self.cfg.use_sentence:
-            cls = torch.cat([cls, self.sentence(sentence)], dim=-1)
-        cls = torch.cat([cls, log_length(text, pad)], dim=-1)
-        return frames, F.normalize(self.seg_out(cls), dim=-1)
+            seg = seg + self.sentence(sentence)
+        if self.cfg.use_length:
+            seg = seg + self.length(log_length(text, pad))
+        return frames, F.normalize(seg, dim=-1)
 
 
 class MotionEncoder(nn.Module):
@@ -144,23 +187,31 @@ class MotionEncoder(nn.Module):
         d_in = cfg.motion_pca or cfg.motion_dim
         self.low_in = nn.Conv1d(d_in, w, 3, padding=1)
         self.low = nn.Sequential(*[ConvBlock(w) for _ in range(cfg.motion_low_layers - 1)])
+        self.time = TimeFeatures(cfg.time_periods, w) if cfg.time_periods else None
+        self.frame_head = ConvBlock(w)
         self.frame_out = nn.Conv1d(w, cfg.frame_dim, 1)
         self.high_in = nn.Conv1d(d_in, w, 3, padding=1)
         self.high_convs = nn.Sequential(
             nn.Conv1d(w, w, 4, stride=2, padding=1), *[ConvBlock(w) for _ in range(cfg.motion_high_convs - 2)]
         )
         self.high = ClsTransformer(w, cfg.heads, 1, cfg.max_frames)
-        self.seg_out = nn.Linear(w + 1, cfg.seg_dim)
+        self.use_length = cfg.use_length
+        self.seg_out = nn.Linear(w + int(cfg.use_length), cfg.seg_dim)
 
     def forward(self, motion: Tensor, pad: Tensor | None = None) -> tuple[Tensor, Tensor]:
         """motion (B, T, D) -> frames (B, T, frame_dim), segment (B, seg_dim)."""
         x = motion.transpose(1, 2)
         if pad is not None:
             x = x.masked_fill(pad[:, None, :], 0.0)
-        frames = F.normalize(self.frame_out(self.low(self.low_in(x))).transpose(1, 2), dim=-1)
+        low = self.low(self.low_in(x))
+        if self.time is not None:
+            low = low + self.time(motion, pad)
+        frames = F.normalize(self.frame_out(self.frame_head(low)).transpose(1, 2), dim=-1)
         h = self.high_convs(F.gelu(self.high_in(x)))
         seg = self.high(h.transpose(1, 2), _down_pad(pad, h.shape[2]))
-        return frames, F.normalize(self.seg_out(torch.cat([seg, log_length(motion, pad)], dim=-1)), dim=-1)
+        if self.use_length:
+            seg = torch.cat([seg, log_length(motion, pad)], dim=-1)
+        return frames, F.normalize(self.seg_out(seg), dim=-1)
 
 
 class RetrievalModel(nn.Module):
