@@ -26,6 +26,8 @@ from gesticulate.transcript.words import Word, normalize_text, normalize_word
 FRAME_SAMPLES = 5000
 SEGMENT_TRIALS = 1000
 ASR_FILE = "asr.json"
+HUB_QUERIES = 1200  # training queries the hubness correction is measured on
+HUB_K = 10
 
 
 @dataclass
@@ -81,6 +83,21 @@ def encode_queries(
         frames.append(f)
         segs.append(g)
     return frames, np.stack(segs)
+
+
+def hub_bias(speech: SpeechQueryEncoder, data: RetrievalData, m_seg: NDArray, seed: int = 0) -> NDArray[np.float32]:
+    """Per unit, half its mean cosine to its ``HUB_K`` nearest training queries (CSLS, Lample et al. 2018).
+
+    A few units lie close to most queries (hubs) and win for all of them; subtracting this from the cosine
+    (``cos - hub``, which ranks units as CSLS's ``2 cos - r_q - r_u`` does for one query) pushes hubs back.
+    Measured on training speech only, so the held-out split stays unseen.
+    """
+    train = [i for i, it in enumerate(data.items) if it.split == "train"]
+    pick = sorted(np.random.default_rng(seed).choice(train, size=min(HUB_QUERIES, len(train)), replace=False).tolist())
+    _, q = encode_queries(speech, data, pick)
+    sims = m_seg @ q.T  # (units, queries)
+    k = min(HUB_K, sims.shape[1])
+    return (0.5 * np.sort(sims, axis=1)[:, -k:].mean(1)).astype(np.float32)
 
 
 def frame_accuracy(q_frames: list[NDArray], m_frames: list[NDArray], units: list[int], rng: np.random.Generator,
@@ -176,16 +193,19 @@ def evaluate_model(model_dir: Path, data: RetrievalData, seed: int = 0, robustne
     units = [data.items[i].unit for i in test]
     speech = SpeechQueryEncoder(model_dir / "speech_encoder.onnx")
     m_frames, m_seg = encode_motion(model_dir / "motion_encoder.onnx", data)
+    hub = hub_bias(speech, data, m_seg)
     q_frames, q_seg = encode_queries(speech, data, test)
     rng = np.random.default_rng(seed)
+    scores = q_seg @ m_seg.T - hub  # what Retriever ranks by
     out: dict[str, object] = {
         "frame": frame_accuracy(q_frames, m_frames, units, rng),
-        **segment_scores(q_seg @ m_seg.T, units, data.unit_types, np.random.default_rng(seed + 1)),
+        **segment_scores(scores, units, data.unit_types, np.random.default_rng(seed + 1)),
+        "no_hub_correction": segment_scores(q_seg @ m_seg.T, units, data.unit_types, np.random.default_rng(seed + 1)),
     }
     if robustness:
         nf, ns = encode_queries(speech, data, test, noisy=True)
         out["noise_10db"] = {"frame": frame_accuracy(nf, m_frames, units, np.random.default_rng(seed)),
-                             **segment_scores(ns @ m_seg.T, units, data.unit_types, np.random.default_rng(seed + 1))}
+                             **segment_scores(ns @ m_seg.T - hub, units, data.unit_types, np.random.default_rng(seed + 1))}
         if transcripts:
             sub = [i for i in test if i in transcripts]
             su = [data.items[i].unit for i in sub]
@@ -194,15 +214,14 @@ def evaluate_model(model_dir: Path, data: RetrievalData, seed: int = 0, robustne
             out["asr_subset"] = {
                 "n": len(sub),
                 "asr": {"frame": frame_accuracy(af, m_frames, su, np.random.default_rng(seed)),
-                        **segment_scores(asg @ m_seg.T, su, data.unit_types, np.random.default_rng(seed + 1))},
+                        **segment_scores(asg @ m_seg.T - hub, su, data.unit_types, np.random.default_rng(seed + 1))},
                 "true_text": {"frame": frame_accuracy(cf, m_frames, su, np.random.default_rng(seed)),
-                              **segment_scores(csg @ m_seg.T, su, data.unit_types, np.random.default_rng(seed + 1))},
+                              **segment_scores(csg @ m_seg.T - hub, su, data.unit_types, np.random.default_rng(seed + 1))},
                 "keyword_asr": segment_scores(keyword_scores(data, sub, transcripts), su, data.unit_types,
                                               np.random.default_rng(seed + 1)),
             }
         # Threshold on half the held-out units, precision/recall on the other half.
-        best = (q_seg @ m_seg.T).max(1)
-        arg = (q_seg @ m_seg.T).argmax(1)
+        best, arg = scores.max(1), scores.argmax(1)
         correct = np.array([data.unit_types[a] == data.unit_types[u] for a, u in zip(arg, units, strict=True)])
         fit = np.array([u % 2 == 0 for u in units])
         t, p_fit, r_fit = choose_threshold(best[fit], correct[fit])
@@ -223,4 +242,38 @@ def baselines(data: RetrievalData, seed: int = 0) -> dict[str, dict[str, float]]
     kw = segment_scores(keyword_scores(data, test), units, data.unit_types, np.random.default_rng(seed + 1))
     q = data.sent_emb[[data.sentence_of[i] for i in test]]
     desc = segment_scores(q @ data.desc_emb.T, units, data.unit_types, np.random.default_rng(seed + 1))
-    return {"random": rand, "keyword": kw, "minilm_description": desc}
+    cent = segment_scores(q @ type_centroids(data).T, units, data.unit_types, np.random.default_rng(seed + 1))
+    return {"random": rand, "keyword": kw, "minilm_description": desc, "minilm_type_centroid": cent,
+            "ceiling": ceilings(data)}
+
+
+def type_centroids(data: RetrievalData) -> NDArray:
+    """(units, 384): per unit, the normalised mean MiniLM embedding of its type's training sentences and library texts.
+
+    The strongest text-only baseline without learning: it sees all the text our model trains on.
+    """
+    types = data.type_of
+    acc = np.zeros((types.max() + 1, data.sent_emb.shape[1]))
+    for i, it in enumerate(data.items):
+        if it.split == "train":
+            acc[types[it.unit]] += data.sent_emb[data.sentence_of[i]]
+    for u, emb in enumerate(data.alt_emb):
+        acc[types[u]] += emb.sum(0)
+    acc /= np.maximum(np.linalg.norm(acc, axis=1, keepdims=True), 1e-9)
+    return acc[types]
+
+
+def ceilings(data: RetrievalData) -> dict[str, float]:
+    """The best any method can score on these queries. A held-out sentence spoken by units of several types
+    (e.g. "I have a question." for both RAISE_LEFT_HAND and RAISE_RIGHT_HAND) can name only one type; one spoken
+    by several units can name only one unit, unless the clip's length (the speech was timed to the motion) tells
+    them apart; mirrored units have equal lengths."""
+    test = [i for i, it in enumerate(data.items) if it.split == "test"]
+    by_text: dict[str, list[int]] = {}
+    for i in test:
+        by_text.setdefault(data.items[i].text, []).append(data.items[i].unit)
+    n = len(test)
+    type_best = sum(max(np.unique([data.unit_types[u] for u in us], return_counts=True)[1]) for us in by_text.values())
+    lens = [len(m) for m in data.motion]
+    return {"type_top1": type_best / n, "top1_text_only": len(by_text) / n,
+            "top1_text_and_length": sum(len({lens[u] for u in us}) for us in by_text.values()) / n}

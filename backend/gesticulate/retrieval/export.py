@@ -69,8 +69,12 @@ def export_onnx(folder: Path, out: Path) -> RetrievalConfig:
 
 
 def library_embeddings(out: Path, data: RetrievalData) -> None:
-    """Segment embeddings of every unit and frame embeddings around its one-third point, float16."""
+    """Segment embeddings of every unit, frame embeddings around its one-third point and its hubness
+    correction (``evaluate.hub_bias``), float16."""
     import onnxruntime as ort
+
+    from gesticulate.retrieval.evaluate import hub_bias
+    from gesticulate.retrieval.inference import SpeechQueryEncoder
 
     sess = ort.InferenceSession(str(out / MOTION_ONNX), providers=["CPUExecutionProvider"])
     segs, anchors = [], []
@@ -80,7 +84,9 @@ def library_embeddings(out: Path, data: RetrievalData) -> None:
         idx = np.clip(np.arange(c - ANCHOR_HALF, c + ANCHOR_HALF + 1), 0, len(mot) - 1)
         segs.append(seg[0])
         anchors.append(frames[0, idx])
-    np.savez_compressed(out / LIBRARY_NPZ, segment=np.stack(segs).astype(np.float16), anchor=np.stack(anchors).astype(np.float16))
+    seg16 = np.stack(segs).astype(np.float16)
+    hub = hub_bias(SpeechQueryEncoder(out / SPEECH_ONNX), data, seg16.astype(np.float32))
+    np.savez_compressed(out / LIBRARY_NPZ, segment=seg16, anchor=np.stack(anchors).astype(np.float16), hub=hub.astype(np.float16))
     from gesticulate.library import load_library
 
     lib = load_library()

@@ -3,7 +3,8 @@
 Each window of consecutive words is encoded like a training query (its audio features
 normalised over the window, the window's words as frame-aligned MiniLM word features, its
 text's pooled sentence embedding); the best unit by segment cosine is a candidate when it
-clears the threshold chosen on held-out data. Candidates are taken greedily by score
+clears the threshold chosen on held-out data (scores are cosines less each unit's hubness
+correction, ``evaluate.hub_bias``). Candidates are taken greedily by score
 without overlap, and each is placed so that its one-third point lands on the matched word
 (the word carrying one of the unit's keywords, else the word whose frames best match the
 unit's frames there), i.e. the gesture starts before the word.
@@ -79,6 +80,7 @@ class Retriever:
     speech: SpeechQueryEncoder = field(init=False, repr=False)
     segment: NDArray[np.float32] = field(init=False, repr=False)
     anchor: NDArray[np.float32] = field(init=False, repr=False)
+    hub: NDArray[np.float32] = field(init=False, repr=False)
     units: list[dict] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -88,6 +90,7 @@ class Retriever:
         with np.load(self.model_dir / "library_embeddings.npz") as z:
             self.segment = z["segment"].astype(np.float32)
             self.anchor = z["anchor"].astype(np.float32)
+            self.hub = z["hub"].astype(np.float32)
         self.units = json.loads((self.model_dir / "library_units.json").read_text())
         if self.threshold is None:
             doc = json.loads((self.model_dir / "threshold.json").read_text())
@@ -127,7 +130,7 @@ class Retriever:
             for s in range(0, max(1, len(words) - n + 1)):
                 win = words[s : s + n]
                 frames, seg, f0 = self.query(win, feats, win[0].start, win[-1].end + TAIL_S)
-                scores = self.segment @ seg
+                scores = self.segment @ seg - self.hub  # hubness-corrected cosine, as evaluated
                 best = int(np.argmax(scores))
                 if scores[best] < self.threshold:
                     continue

@@ -82,22 +82,28 @@ def eval_all(asr_items: int = 0) -> dict[str, object]:
 
 def format_tables(r: dict) -> str:
     def row(name: str, d: dict) -> str:
-        fr = f"{100 * d['frame']:6.2f}" if "frame" in d else "   n/a"
-        return f"{name:34s} {fr}  {100 * d['top1']:6.2f}  {100 * d['type_top1']:6.2f}  {100 * d['top5']:6.2f}"
+        def pc(k: str) -> str:
+            return f"{100 * d[k]:6.2f}" if k in d else "   n/a"
 
-    head = f"{'':34s} {'frame':>6s}  {'top1':>6s}  {'type1':>6s}  {'top5':>6s}"
+        return f"{name:40s} {pc('frame')}  {pc('type_top1')}  {pc('top1')}  {pc('top5')}"
+
+    head = f"{'':40s} {'frame':>6s}  {'type1':>6s}  {'unit1':>6s}  {'top5':>6s}"
     t1 = r["table1"]
-    lines = ["Table 1 (held-out sentences x held-out voice), %", head]
-    for k in ("random", "keyword", "minilm_description", "ours"):
+    lines = ["Table 1 (held-out sentences x held-out voice), %; type1 = retrieved unit of the true type (headline)", head]
+    c = t1["ceiling"]
+    lines.append(f"{'ceiling (ambiguous sentences)':40s}    n/a  {100 * c['type_top1']:6.2f}  "
+                 f"{100 * c['top1_text_and_length']:6.2f}     n/a  (unit1 from text alone: {100 * c['top1_text_only']:.2f})")
+    for k in ("random", "keyword", "minilm_description", "minilm_type_centroid", "ours"):
         lines.append(row(k, t1[k]))
     ours = t1["ours"]
+    lines.append(row("ours without hubness correction", ours["no_hub_correction"]))
     lines.append(row("ours, audio + 10 dB SNR noise", ours["noise_10db"]))
     if "asr_subset" in ours:
         a = ours["asr_subset"]
         lines.append(row(f"ours, pocketsphinx text (n={a['n']})", a["asr"]))
         lines.append(row(f"ours, true text, same {a['n']}", a["true_text"]))
         lines.append(row(f"keyword, pocketsphinx text (n={a['n']})", a["keyword_asr"]))
-    lines += ["", "Table 5 (ablations, short budget), %", head]
+    lines += ["", "Table 5 (ablations, short budget; compare with full_short), %", head]
     for k, v in r["table5"].items():
         lines.append(row(k, v))
     rt = r.get("runtime")
