@@ -9,6 +9,7 @@ from gesticulate.evaluation.generator_metrics import (
     frechet_distance,
     motion_beats,
     windows_of,
+    wrist_acceleration,
     wrist_stats,
 )
 
@@ -66,3 +67,15 @@ def test_wrist_stats_and_windows() -> None:
     assert amp > 0
     assert windows_of(np.zeros((100, 4)), stride=10, length=60).shape == (5, 60, 4)
     assert windows_of(np.zeros((30, 4))).shape == (0, 60, 4)
+
+
+def test_wrist_acceleration_of_a_parabola_and_of_jitter() -> None:
+    # Wrists moving x = t^2 (cm, t in s): second difference * fps^2 = 2 cm/s^2 everywhere.
+    fps = 30.0
+    t = np.arange(60) / fps
+    pos = np.zeros((60, 30, 3))
+    pos[:, list(WRISTS), 0] = (t**2)[:, None]
+    assert wrist_acceleration(pos, fps) == pytest.approx(2.0, rel=1e-6)
+    jitter = pos.copy()
+    jitter[::2, list(WRISTS), 1] += 0.5  # 0.5 cm alternating every frame
+    assert wrist_acceleration(jitter, fps) > 100 * wrist_acceleration(pos, fps)

@@ -96,6 +96,12 @@ def wrist_stats(positions: Array) -> tuple[float, float]:
     return float(joint_speed(positions, WRISTS).mean()), float(np.linalg.norm(rel.std(axis=0), axis=-1).mean())
 
 
+def wrist_acceleration(positions: Array, fps: float = FPS) -> float:
+    """Mean magnitude of the wrists' second differences (cm/s^2): frame-to-frame jitter shows here first."""
+    acc = np.diff(positions[:, list(WRISTS)], n=2, axis=0) * fps * fps
+    return float(np.linalg.norm(acc, axis=-1).mean()) if len(acc) else 0.0
+
+
 def windows_of(features: Array, stride: int = 10, length: int = WINDOW) -> Array:
     starts = range(0, max(len(features) - length, 0) + 1, stride)
     if len(features) < length:
@@ -325,6 +331,7 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
             "beat_align": float(np.mean([beat_align(motion_beats(p), onsets) for p in positions])),
             "energy_speed_corr": float(np.mean([energy_speed_correlation(log_energy, p) for p in positions])),
             "wrist_speed_cm_s": float(np.mean([wrist_stats(p)[0] for p in positions])),
+            "wrist_accel_cm_s2": float(np.mean([wrist_acceleration(p) for p in positions])),
         }
     report["speech"] = speech_rows
 
@@ -367,10 +374,11 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
 
 def format_report(report: dict) -> str:
     lines = [f"held-out speech: {report['held_out_frames']} frames, {report['seeds']} samples per condition"]
-    lines.append(f"{'condition':24s} {'FGD':>8s} {'Div':>7s} {'BeatAlign':>9s} {'E-S corr':>9s} {'wrist cm/s':>10s}")
+    lines.append(f"{'condition':24s} {'FGD':>8s} {'Div':>7s} {'BeatAlign':>9s} {'E-S corr':>9s} {'wrist cm/s':>10s} "
+                 f"{'cm/s2':>6s}")
     for name, r in report["speech"].items():
         lines.append(f"{name:24s} {r['FGD_vs_train_speech']:8.2f} {r['diversity']:7.2f} {r['beat_align']:9.3f} "
-                     f"{r['energy_speed_corr']:9.3f} {r['wrist_speed_cm_s']:10.1f}")
+                     f"{r['energy_speed_corr']:9.3f} {r['wrist_speed_cm_s']:10.1f} {r['wrist_accel_cm_s2']:6.0f}")
     sc = report["style_classifier"]
     gen_top = ", ".join(f"gamma {g:g}: {sc[f'generated_top1_mean_gamma{g:g}']:.2f}" for g in STYLE_GAMMAS)
     lines.append(f"style classifier: real held-out top-1 {sc['real_holdout_top1']:.2f}; generated top-1 {gen_top}")
