@@ -34,6 +34,12 @@ export const chromiumArgs = [
   "--autoplay-policy=no-user-gesture-required",
 ];
 
+/**
+ * The page composited by the CPU (WebGL still on SwiftShader): compositing through SwiftShader
+ * costs more than drawing the scene, about 3x the frame rate here (measure.config.ts has both).
+ */
+export const softwareCompositing = "--disable-gpu-compositing";
+
 export default defineConfig({
   testDir: "./tests",
   outputDir: "./test-results",
@@ -53,7 +59,7 @@ export default defineConfig({
     trace: "retain-on-failure",
     launchOptions: {
       executablePath: process.env.CHROMIUM_PATH ?? "/usr/bin/chromium",
-      args: chromiumArgs,
+      args: [...chromiumArgs, softwareCompositing],
     },
   },
   webServer: {

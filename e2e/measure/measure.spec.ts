@@ -30,14 +30,25 @@ async function upload(page: Page): Promise<{ id: string; uploadToFirstFrame: num
 
 test("upload to first frame, frame rate, sync over a whole playback", async ({ page }) => {
   test.skip(!existsSync(wav), `no speech file ${wav}`);
-  const results: Record<string, unknown> = { wav: basename(wav), viewport: "1280x800", renderer: "SwiftShader (software WebGL)", loadAverageAtStart: loadavg() };
+  const project = test.info().project.name;
+  const results: Record<string, unknown> = { project, wav: basename(wav), viewport: "1280x800", renderer: "SwiftShader (software WebGL)", loadAverageAtStart: loadavg() };
   await openViewer(page);
-  const { id, uploadToFirstFrame, doneToFirstFrame } = await upload(page);
+  // The second project plays the take the first one made (same server, same GESTICULATE_HOME).
+  const earlier = project === "gpu-compositing" ? undefined : (await (await page.request.get("/api/takes")).json() as { takes: { id: string; filename: string; status: string }[] }).takes.find((t) => t.filename === basename(wav) && t.status === "done");
+  let id: string;
+  if (earlier) {
+    id = earlier.id;
+    await page.goto(`/#take=${id}`);
+    await expect.poll(async () => (await state(page)).takeId, { timeout: 30_000 }).toBe(id);
+  } else {
+    const up = await upload(page);
+    id = up.id;
+    results.uploadToFirstFrameSeconds = up.uploadToFirstFrame;
+    // Fetching the motion JSON and the WAV, parsing, the first draw.
+    results.doneEventToFirstFrameSeconds = up.doneToFirstFrame;
+  }
   const take = await page.evaluate(async (tid) => (await fetch(`/api/takes/${tid}`)).json() as Promise<Record<string, unknown>>, id);
   results.take = { id, duration: take.duration, frames: take.frames, words: take.words, segments: take.segments, timings: take.timings };
-  results.uploadToFirstFrameSeconds = uploadToFirstFrame;
-  // Fetching the motion JSON and the WAV, parsing, the first draw.
-  results.doneEventToFirstFrameSeconds = doneToFirstFrame;
 
   // The whole playback, in 5 s windows, default quality (what a GPU-less kiosk gets).
   const duration = take.duration as number;
@@ -75,5 +86,5 @@ test("upload to first frame, frame rate, sync over a whole playback", async ({ p
   console.log(JSON.stringify(results, null, 2));
   const out = resolve(repoRoot, "e2e/test-results");
   mkdirSync(out, { recursive: true });
-  writeFileSync(resolve(out, "measure.json"), JSON.stringify(results, null, 2));
+  writeFileSync(resolve(out, `measure-${project}.json`), JSON.stringify(results, null, 2));
 });
