@@ -64,7 +64,6 @@ def with_threshold(r, t: float):
 
 @needs_model
 @needs_espeak
-@pytest.mark.xfail(strict=True, reason="the exported model misses this (retrieves VICTORY on 'two'): below target, see README")
 def test_counting_sentence_retrieves_a_counting_unit(retriever, tmp_path) -> None:
     y, words = _speak("Let me count: one, two, three.", tmp_path / "count.wav")
     placements = retriever.retrieve(words, y)
