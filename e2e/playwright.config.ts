@@ -35,8 +35,9 @@ export const chromiumArgs = [
 ];
 
 /**
- * The page composited by the CPU (WebGL still on SwiftShader): compositing through SwiftShader
- * costs more than drawing the scene, about 3x the frame rate here (measure.config.ts has both).
+ * The page composited by the CPU (WebGL still on SwiftShader): about 3x the frame rate at the
+ * default quality, but with ?quality=high the canvas read-back stalls the page for ~0.5 s per
+ * call, which the screenshot steps need; so only measure.config.ts uses it, beside the default.
  */
 export const softwareCompositing = "--disable-gpu-compositing";
 
@@ -59,7 +60,7 @@ export default defineConfig({
     trace: "retain-on-failure",
     launchOptions: {
       executablePath: process.env.CHROMIUM_PATH ?? "/usr/bin/chromium",
-      args: [...chromiumArgs, softwareCompositing],
+      args: chromiumArgs,
     },
   },
   webServer: {

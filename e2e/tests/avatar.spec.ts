@@ -6,11 +6,18 @@ import { dist, imagesDir, joint, openViewer, state, type V3 } from "./hook";
 const OFFSET_X = 110; // where the app puts the avatar, beside the mannequin
 const JOINTS = ["Hips", "Head", "LeftArm", "LeftHand", "RightForeArm", "RightHand", "LeftHandIndex3", "RightHandThumb3", "LeftFoot"];
 
-async function avatarJoint(page: Page, name: string): Promise<V3> {
-  const p = await page.evaluate((n) => window.__gesticulate?.avatarJointWorldPosition(n) ?? null, name);
-  if (!p) throw new Error(`avatar has no ${name}`);
-  return [p[0] - OFFSET_X, p[1], p[2]];
+/** Largest distance (cm) between the avatar's and the mannequin's joints, in one round trip. */
+async function worstGap(page: Page): Promise<number> {
+  const pairs = await page.evaluate((names) => names.map((n) => [window.__gesticulate?.avatarJointWorldPosition(n) ?? null, window.__gesticulate?.jointWorldPosition(n) ?? null]), JOINTS);
+  return Math.max(
+    ...pairs.map(([a, m], i) => {
+      if (!a || !m) throw new Error(`no ${JOINTS[i]}`);
+      return dist([a[0] - OFFSET_X, a[1], a[2]] as V3, m as V3);
+    }),
+  );
 }
+
+test.describe.configure({ timeout: 120_000 });
 
 test("a Mixamo-rigged GLB plays the motion by joint name beside the mannequin", async ({ page }) => {
   const errors = await openViewer(page, "/?quality=high");
@@ -34,7 +41,7 @@ test("a Mixamo-rigged GLB plays the motion by joint name beside the mannequin", 
   for (const t of [0, duration * 0.3, duration * 0.6, duration * 0.9]) {
     await page.locator("#seek").fill(String(t));
     await expect.poll(async () => Math.abs((await state(page)).time - t)).toBeLessThan(0.01);
-    for (const name of JOINTS) worst = Math.max(worst, dist(await avatarJoint(page, name), await joint(page, name)));
+    worst = Math.max(worst, await worstGap(page));
     moved = Math.max(moved, dist(await joint(page, "RightHand"), first));
   }
   expect(moved).toBeGreaterThan(5); // the motion really moves the hand

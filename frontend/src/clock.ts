@@ -26,6 +26,11 @@ export class Transport {
   private media: MediaClock | null = null;
   private _speed = 1;
   private _loop = true;
+  /**
+   * The frame time a step asked for: the media clock lands on its own sample grid (1/16000 s
+   * for a take), a hair before or after it, and a hair before would show the previous frame.
+   */
+  private held: number | null = null;
   /** Called when play() was refused (autoplay policy, no audio device). */
   onPlayError: ((e: unknown) => void) | null = null;
 
@@ -72,6 +77,7 @@ export class Transport {
 
   play(): void {
     if (!this.media) return this.player.play();
+    this.held = null;
     this.media.play().catch((e: unknown) => this.onPlayError?.(e));
     this.sync();
   }
@@ -89,6 +95,7 @@ export class Transport {
 
   seek(time: number): void {
     if (!this.media) return this.player.seek(time);
+    this.held = null;
     this.media.currentTime = Math.max(0, time);
     this.sync();
   }
@@ -99,7 +106,9 @@ export class Transport {
     const m = this.player.current;
     if (!m) return;
     this.media.pause();
-    this.media.currentTime = stepTime(this.media.currentTime, frames, m.fps, m.duration);
+    const t = stepTime(this.held ?? this.media.currentTime, frames, m.fps, m.duration);
+    this.media.currentTime = t;
+    this.held = t;
     this.sync();
   }
 
@@ -110,6 +119,10 @@ export class Transport {
   }
 
   private sync(): void {
-    if (this.media) this.player.showAt(this.media.currentTime, !this.media.paused);
+    const media = this.media;
+    if (!media) return;
+    const now = media.currentTime;
+    if (this.held !== null && (!media.paused || Math.abs(now - this.held) > 0.002)) this.held = null;
+    this.player.showAt(this.held ?? now, !media.paused);
   }
 }

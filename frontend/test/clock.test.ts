@@ -7,7 +7,6 @@ import { axisAngle, motionDoc } from "./helpers";
 
 /** A media element's clock in memory: time moves only when `advance` says (as decoding audio would). */
 class ManualMedia implements MediaClock {
-  currentTime = 0;
   playbackRate = 1;
   loop = false;
   paused = true;
@@ -20,8 +19,17 @@ class ManualMedia implements MediaClock {
   pause(): void {
     this.paused = true;
   }
+  /** Like a media element, land seeks on a sample grid (null: exactly). */
+  grid: number | null = null;
+  private t = 0;
+  get currentTime(): number {
+    return this.t;
+  }
+  set currentTime(v: number) {
+    this.t = this.grid ? Math.floor(v / this.grid) * this.grid : v;
+  }
   advance(dt: number): void {
-    if (!this.paused) this.currentTime = Math.min(this.duration, this.currentTime + dt * this.playbackRate);
+    if (!this.paused) this.t = Math.min(this.duration, this.t + dt * this.playbackRate);
   }
 }
 
@@ -66,6 +74,25 @@ describe("audio clock", () => {
     expect(transport.playing).toBe(true);
     transport.toggle();
     expect(transport.playing).toBe(false);
+  });
+
+  it("shows the stepped frame although the audio lands a sample before it", () => {
+    const { player, transport, media } = setup();
+    media.grid = 1 / 16000;
+    transport.seek(1.0);
+    for (let k = 1; k <= 25; k++) {
+      transport.step(1);
+      transport.tick(0.016); // frames drawn while paused keep it
+      expect(player.state.frame).toBe(30 + k);
+      expect(Math.abs(media.currentTime - (30 + k) / 30)).toBeLessThan(1 / 16000);
+    }
+    transport.step(-3);
+    expect(player.state.frame).toBe(52);
+    // Playing or seeking lets the audio clock rule again.
+    transport.play();
+    media.advance(0.1);
+    transport.tick(0.1);
+    expect(player.state.time).toBe(media.currentTime);
   });
 
   it("passes speed and loop to the audio, and reports a refused play()", async () => {
