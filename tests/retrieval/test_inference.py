@@ -88,3 +88,21 @@ def test_held_out_sentences_retrieve_their_type(retriever, tmp_path) -> None:
         hits += lib.units[it.unit].type in types
     print(f"held-out sentences retrieving their type: {hits}/{len(picks)}")
     assert hits / len(picks) >= HELD_OUT_PASS_RATE, f"{hits}/{len(picks)}"
+
+
+def test_keyword_gate_admits_only_units_whose_keywords_are_spoken(retriever) -> None:
+    from gesticulate.transcript.words import Word
+
+    def said(text: str) -> list:
+        return [Word(t, 0.3 * i, 0.3 * i + 0.25) for i, t in enumerate(text.split())]
+
+    thanks = retriever.spoken_units(said("well thank you all"))
+    types = {retriever.units[i]["type"] for i in np.flatnonzero(thanks)}
+    assert "THANKS" in types and "BOW" in types and "FINGERS_THREE" not in types
+    # A phrase keyword needs its words in order.
+    phrase = [i for i, u in enumerate(retriever.units) if "go away" in u["keywords"] and "away" not in u["keywords"]]
+    if phrase:
+        assert not retriever.spoken_units(said("away we go"))[phrase].any()
+    # Nothing spoken that any unit is about: no placement at all.
+    feats = np.zeros((90, 44), np.float32)
+    assert retriever.retrieve_features(said("the of a in"), feats) == []

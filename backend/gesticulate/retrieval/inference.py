@@ -77,6 +77,10 @@ class Retriever:
     model_dir: Path = DEFAULT_DIR
     threads: int = 1
     threshold: float | None = None  # defaults to the one saved beside the model
+    # Only units whose keywords are spoken in the window compete (the learned score ranks them).
+    # Measured: the learned model alone ranks the right type first for 12.6 % of held-out queries,
+    # keyword matching alone for 24.8 % (models/retrieval/README.md); gated, a placement needs both.
+    keyword_gate: bool = True
     speech: SpeechQueryEncoder = field(init=False, repr=False)
     segment: NDArray[np.float32] = field(init=False, repr=False)
     anchor: NDArray[np.float32] = field(init=False, repr=False)
@@ -97,6 +101,13 @@ class Retriever:
             self.threshold = float(doc["threshold"])
         self.text = default_encoder()
         self._keywords = [{_stem(k) for k in u["keywords"]} for u in self.units]
+        self._phrases = [[tuple(_stem(t) for t in k.split()) for k in u["keywords"]] for u in self.units]
+
+    def spoken_units(self, words: list[Word]) -> NDArray[np.bool_]:
+        """Units one of whose keywords (a word or a phrase, stemmed) is spoken in ``words``."""
+        stems = [_stem(w.text) for w in words]
+        grams = {tuple(stems[i : i + n]) for n in (1, 2, 3) for i in range(len(stems) - n + 1)}
+        return np.array([any(p in grams for p in phrases) for phrases in self._phrases])
 
     def query(self, words: list[Word], features: NDArray, t0: float, t1: float) -> tuple[NDArray, NDArray, int]:
         """Encode the window [t0, t1) of the utterance's (frames, 44) raw features; returns frames, segment, first frame."""
@@ -131,6 +142,11 @@ class Retriever:
                 win = words[s : s + n]
                 frames, seg, f0 = self.query(win, feats, win[0].start, win[-1].end + TAIL_S)
                 scores = self.segment @ seg - self.hub  # hubness-corrected cosine, as evaluated
+                if self.keyword_gate:
+                    spoken = self.spoken_units(win)
+                    if not spoken.any():
+                        continue
+                    scores = np.where(spoken, scores, -np.inf)
                 best = int(np.argmax(scores))
                 if scores[best] < self.threshold:
                     continue

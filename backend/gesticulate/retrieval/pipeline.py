@@ -97,6 +97,7 @@ def format_tables(r: dict) -> str:
         lines.append(row(k, t1[k]))
     ours = t1["ours"]
     lines.append(row("ours without hubness correction", ours["no_hub_correction"]))
+    lines.append(row("ours, keyword-gated (run time)", ours["keyword_gated"]))
     lines.append(row("ours, audio + 10 dB SNR noise", ours["noise_10db"]))
     if "asr_subset" in ours:
         a = ours["asr_subset"]
