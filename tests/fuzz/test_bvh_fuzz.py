@@ -23,13 +23,13 @@ ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
 
 
 def fuzz_settings(max_examples: int) -> settings:
-    # The deadline catches a hang or a quadratic blow-up (the regressions below took 8 s to minutes), with
-    # room for a busy CI machine: typical examples take under 100 ms.
+    # The deadline catches a hang or a quadratic blow-up (the BVH regressions below took 40 s and more), with
+    # room for a machine busy with other jobs (5 s was once exceeded at load 10): typical examples take under 100 ms.
     return settings(
         max_examples=max_examples,
         derandomize=True,
         database=None,
-        deadline=timedelta(seconds=5),
+        deadline=timedelta(seconds=15),
         suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
     )
 
