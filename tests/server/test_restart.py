@@ -66,6 +66,18 @@ class Server:
         self.log.close()
 
 
+def _children(pid: int) -> list[int]:
+    return [int(c) for task in Path(f"/proc/{pid}/task").iterdir() for c in (task / "children").read_text().split()]
+
+
+def _alive(pid: int) -> bool:
+    """Running, as opposed to gone or a zombie (nothing may reap orphans in a container)."""
+    try:
+        return "\tZ" not in Path(f"/proc/{pid}/status").read_text().split("State:")[1][:4]
+    except FileNotFoundError:
+        return False
+
+
 def _post(server: Server, audio: bytes, **fields: str) -> dict:
     r = server.http.post("/api/takes", files={"audio": ("speech.wav", audio, "audio/wav")}, data=fields)
     assert r.status_code == 202, r.text
@@ -112,8 +124,15 @@ def test_killed_mid_take_and_restarted(tmp_path):
         _wait(server, interrupted["id"], {"running"})
         time.sleep(0.5)
         assert server.http.get(f"/api/takes/{interrupted['id']}").json()["status"] == "running"
+        workers = _children(server.proc.pid)
+        assert workers, "no worker process found"
     finally:
         server.stop(kill=True)
+    # The worker processes die with the server: none may finish the take behind the restarted one's back.
+    deadline = time.monotonic() + 10
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(_alive(pid) for pid in workers)
 
     server = Server(home, log)
     try:

@@ -36,6 +36,7 @@ from gesticulate.server.store import AUDIO_FILE, write_take_files
 log = logging.getLogger("gesticulate.server")
 INTERNAL_ERROR = "the take could not be made (an internal error; see the server log)"
 CRASHED = "the synthesis process stopped unexpectedly; the take was not made"
+NICENESS = 10
 
 
 class SynthProcess:
@@ -167,6 +168,8 @@ def make_take(synth: Synthesizer, job: dict[str, Any], send: Callable[[dict[str,
 def main(argv: list[str]) -> int:
     models_dir, threads, parent = Path(argv[0]), int(argv[1]), int(argv[2])
     _die_with_parent(parent)
+    # Below the server in CPU priority: with every core making takes, the event loop still gets a core at once.
+    os.nice(NICENESS)
     channel: IO[str] = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)
 

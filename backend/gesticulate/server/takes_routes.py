@@ -108,7 +108,8 @@ def takes_router(settings: Settings, store: TakeStore, pool: TakePool, limiter: 
         200: {"content": {"text/event-stream": {}}, "description": "progress events, then `done` or `failed`"},
         **errors(404)})
     async def take_events(take_id: str, request: Request) -> StreamingResponse:
-        find(take_id)
+        # Store reads off the event loop: the store's lock may wait on a worker's commit (an fsync).
+        await run_in_threadpool(find, take_id)
         return StreamingResponse(_events(take_id, request), media_type="text/event-stream",
                                  headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})
 
@@ -118,7 +119,7 @@ def takes_router(settings: Settings, store: TakeStore, pool: TakePool, limiter: 
         while True:
             live = pool.progress(take_id)
             if live is None:
-                doc = store.get(take_id)
+                doc = await run_in_threadpool(store.get, take_id)
                 if doc is None:
                     yield _sse("failed", {"id": take_id, "status": "failed", "error": "the take was deleted"})
                     return
