@@ -61,11 +61,18 @@ def test_seed_pose_is_where_the_motion_starts(tmp_path: Path, synthesizer: Synth
     from gesticulate.motion.rotations import quat_angle, quat_conjugate, quat_multiply
 
     seed = import_motion(tmp_path / "seed.bvh")
-    result = synthesizer.synthesize(speech, SynthesisRequest(seed_pose=seed))
-    neutral = synthesizer.synthesize(speech, SynthesisRequest())
+    # Words no library unit is about: no retrieved unit, generated motion only.
+    result = synthesizer.synthesize(speech, SynthesisRequest(transcript="the of a", seed_pose=seed))
+    neutral = synthesizer.synthesize(speech, SynthesisRequest(transcript="the of a"))
 
     def gap(q) -> float:
         return float(quat_angle(quat_multiply(quat_conjugate(q), seed.rotations[-1])).mean())
 
-    # The first frame continues from the seed's last one, far closer than the neutral start.
+    # The first frame continues from the seed's last one, far closer than the neutral start; also when a
+    # retrieved unit starts the take (it then fades in from the seed within a few frames).
     assert gap(result.motion.rotations[0]) < 0.5 * gap(neutral.motion.rotations[0])
+    text = "Well, hello."
+    with_unit = synthesizer.synthesize(speech, SynthesisRequest(transcript=text, seed_pose=seed))
+    neutral_unit = synthesizer.synthesize(speech, SynthesisRequest(transcript=text))
+    assert with_unit.placements and with_unit.placements[0].start == 0.0
+    assert gap(with_unit.motion.rotations[0]) < 0.7 * gap(neutral_unit.motion.rotations[0])

@@ -113,7 +113,7 @@ def test_clips_are_cut_to_the_timeline(synthesizer: Synthesizer) -> None:
     clips = place_clips([Placement(u.id, u.type, -0.5, u.duration - 0.5, 0, "w", 1.0),
                          Placement(u.id, u.type, 1.9, 1.9 + u.duration, 0, "w", 1.0)], synthesizer.library,
                         synthesizer.generator, n, 8)
-    assert clips[0].start == 0 and clips[0].fade_in == 0
+    assert clips[0].start == 0 and clips[0].fade_in > 0  # it fades in from the seed pose
     assert all(c.stop <= n for c in clips)
     assert all(c.fade_out == 0 for c in clips if c.stop == n)
 

@@ -45,7 +45,7 @@ class Clip:
     placement: Placement
     start: int
     features: Array
-    fade_in: int  # frames cross-faded at the start (0 where the clip starts the timeline)
+    fade_in: int  # frames cross-faded at the start
     fade_out: int
 
     @property
@@ -79,7 +79,8 @@ def place_clips(
         feats, start = feats[lo:hi], start + lo
         # The cross-fade must end before the one-third point, which has to show the unit itself.
         h = max(1, min(fade, len(feats) // 3 - 1))
-        clips.append(Clip(p, start, feats, h if start > 0 else 0, h if start + len(feats) < n_frames else 0))
+        # A clip on the first frame still fades in: from the seed pose the timeline starts in.
+        clips.append(Clip(p, start, feats, h, h if start + len(feats) < n_frames else 0))
     return clips
 
 
@@ -160,6 +161,25 @@ def seam_frames(clips: list[Clip]) -> list[int]:
     return [f for c in clips for f, h in ((c.start, c.fade_in), (c.stop, c.fade_out)) if h]
 
 
+def resample_seams(
+    generator: Generator, cond: Conditions, features: Array, clips: list[Clip], seed: Array | None, steps: int,
+    rng: np.random.Generator,
+) -> Array:
+    """Eq. 26 on every seam; the seed frames go in front, so a seam on the first frames still starts from them."""
+    regions = seam_regions(clips)
+    if seed is None:
+        return masked_resample(generator, features, regions, cond, steps, rng)
+    s = len(seed)
+    padded = Conditions(
+        None if cond.audio is None else pad_front(cond.audio, s), None if cond.text is None else pad_front(cond.text, s),
+        cond.style, cond.gamma,
+    )
+    # The seed frames themselves are never redrawn: a region reaching before frame 0 starts at it.
+    shifted = [Region(max(r.start, 0) + s, r.stop + s) for r in regions]
+    full = masked_resample(generator, np.concatenate([seed, features]), shifted, padded, steps, rng)
+    return full[s:]
+
+
 def compose(
     generator: Generator, cond: Conditions, n_frames: int, clips: list[Clip], seed: Array | None, steps: int,
     rng: np.random.Generator, config: ComposeConfig = ComposeConfig(),
@@ -170,7 +190,7 @@ def compose(
     feats = generate_timeline(generator, cond, known, mask, seed, steps, rng, on_generate)
     feats = crossfade_seams(feats, clips)
     if config.resample_seams and clips:
-        feats = masked_resample(generator, feats, seam_regions(clips), cond, config.resample_steps, rng)
+        feats = resample_seams(generator, cond, feats, clips, seed, config.resample_steps, rng)
     if on_blend is not None:
         on_blend(1.0)
     return feats
