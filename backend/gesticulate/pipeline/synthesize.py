@@ -105,8 +105,9 @@ class Synthesizer:
 
         encoder = default_encoder(str(models_dir / "text"))
         generator = Generator.load(models_dir / "generator", threads=threads, encoder=encoder)
-        retriever = Retriever(models_dir / "retrieval", threads=1)
-        retriever.text = encoder
+        retriever = Retriever(models_dir / "retrieval", threads=1, encoder=encoder)
+        # librosa's first call imports and compiles (numba) for ~7 s: pay it here, not in the first take.
+        audio_features(np.zeros(DEFAULT_SAMPLE_RATE, np.float32), DEFAULT_SAMPLE_RATE, FPS)
         return cls(generator, retriever, load_library(models_dir / "library"), encoder, threads)
 
     def synthesize_file(

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesticulate.retrieval.data import FPS, frame_text
+from gesticulate.text.encoder import TextEncoder
 from gesticulate.transcript.words import Word, normalize_word
 
 DEFAULT_DIR = Path(__file__).resolve().parents[3] / "models" / "retrieval"
@@ -81,6 +82,7 @@ class Retriever:
     # Measured: the learned model alone ranks the right type first for 12.6 % of held-out queries,
     # keyword matching alone for 24.8 % (models/retrieval/README.md); gated, a placement needs both.
     keyword_gate: bool = True
+    encoder: TextEncoder | None = None  # the MiniLM encoder to share; default: load models/text
     speech: SpeechQueryEncoder = field(init=False, repr=False)
     segment: NDArray[np.float32] = field(init=False, repr=False)
     anchor: NDArray[np.float32] = field(init=False, repr=False)
@@ -99,7 +101,7 @@ class Retriever:
         if self.threshold is None:
             doc = json.loads((self.model_dir / "threshold.json").read_text())
             self.threshold = float(doc["threshold"])
-        self.text = default_encoder()
+        self.text = self.encoder if self.encoder is not None else default_encoder()
         self._keywords = [{_stem(k) for k in u["keywords"]} for u in self.units]
         self._phrases = [[tuple(_stem(t) for t in k.split()) for k in u["keywords"]] for u in self.units]
 
