@@ -27,6 +27,10 @@ def test_train_loop_saves_a_model_the_runtime_can_sample(tmp_path: Path) -> None
     for name in ("config.json", "normalizer.npz", "train.json", "denoiser.onnx"):
         assert (tmp_path / "model" / name).is_file()
     assert (tmp_path / "ckpt" / "denoiser.pt").is_file() and (tmp_path / "ckpt" / "config.json").is_file()
+    # train.json names its paths relative to the repository, never this machine's absolute ones.
+    recorded = json.loads((tmp_path / "model" / "train.json").read_text())["train"]
+    assert not Path(recorded["out_dir"]).is_absolute() and not Path(recorded["extra"][0].partition(":")[2]).is_absolute()
+    assert (REPO / recorded["out_dir"]).resolve() == (tmp_path / "model").resolve()
     motion = Generator.load(tmp_path / "model").generate(None, None, "happy", None, 45, steps=3, gamma=0.5)
     assert motion.num_frames == 45 and np.isfinite(motion.rotations).all()
 

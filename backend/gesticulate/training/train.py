@@ -95,7 +95,7 @@ def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
     import torch.distributed as dist
     import torch.nn.functional as F
 
-    from gesticulate.diffusion.model import Denoiser
+    from gesticulate.diffusion.model import Denoiser, preconditioning
     from gesticulate.training.windows import WindowSampler
 
     world = int(os.environ.get("WORLD_SIZE", "1"))
@@ -146,9 +146,14 @@ def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
         a_t = ab[t][:, None, None]
         x_t = a_t.sqrt() * x0 + (1 - a_t).sqrt() * noise
         pred = net(x_t, t, audio, text, seed, style, keep)
-        loss = F.huber_loss(pred, x0, delta=cfg.huber_delta)
+        # With the skip, the x0 error is divided by c_out (Karras et al.'s weighting), so that the
+        # small errors of the low-noise steps count as much as those of the noisy ones.
+        scale = preconditioning(a_t, cfg.sigma_data)[1] if cfg.sigma_data > 0 else torch.ones_like(a_t)
+        err = (pred - x0) / scale
+        zero = torch.zeros_like(err)
+        loss = F.huber_loss(err, zero, delta=cfg.huber_delta)
         if cfg.velocity_weight > 0:
-            vel = F.huber_loss(pred[:, 1:] - pred[:, :-1], x0[:, 1:] - x0[:, :-1], delta=cfg.huber_delta)
+            vel = F.huber_loss(err[:, 1:] - err[:, :-1], zero[:, 1:], delta=cfg.huber_delta)
             loss = loss + cfg.velocity_weight * vel
         opt.zero_grad(set_to_none=True)
         loss.backward()
@@ -178,6 +183,19 @@ def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
     return result
 
 
+def _relative(path: str) -> str:
+    return os.path.relpath(Path(path).resolve(), REPO) if path else path
+
+
+def repo_relative(tc: TrainConfig) -> dict:
+    """The training config with its paths relative to the repository, so that train.json says nothing of this machine."""
+    doc = asdict(tc)
+    for key in ("data_root", "out_dir", "checkpoint_dir"):
+        doc[key] = _relative(doc[key])
+    doc["extra"] = [f"{kind}:{_relative(path)}" for kind, _, path in (spec.partition(":") for spec in tc.extra)]
+    return doc
+
+
 def save(model: object, cfg: GeneratorConfig, tc: TrainConfig, normalizer: Normalizer, result: TrainResult) -> None:
     """Checkpoint + config in the checkpoint folder; ONNX + config + normaliser in the model folder."""
     import torch
@@ -191,5 +209,5 @@ def save(model: object, cfg: GeneratorConfig, tc: TrainConfig, normalizer: Norma
     for folder in (ckpt_dir, out_dir):
         cfg.save(folder / "config.json")
         normalizer.save(folder / "normalizer.npz")
-        (folder / "train.json").write_text(json.dumps({"train": asdict(tc), "result": asdict(result)}, indent=2) + "\n")
+        (folder / "train.json").write_text(json.dumps({"train": repo_relative(tc), "result": asdict(result)}, indent=2) + "\n")
     export_denoiser(model, cfg, out_dir / "denoiser.onnx")
