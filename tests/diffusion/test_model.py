@@ -4,7 +4,7 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from gesticulate.diffusion.export import example_inputs  # noqa: E402
-from gesticulate.diffusion.model import PAAN, Attention, Denoiser, channel_norm  # noqa: E402
+from gesticulate.diffusion.model import PAAN, Attention, Denoiser, channel_norm, preconditioning  # noqa: E402
 from tests.diffusion.small import small_config  # noqa: E402
 
 
@@ -76,3 +76,30 @@ def test_paan_is_a_weighted_mean_and_std_of_the_style_values() -> None:
     alpha = torch.sqrt((w[:, None] * (v - beta) ** 2).sum(0) + 1e-5)
     torch.testing.assert_close(out[0, :5], alpha * gn[0, :5] + beta, atol=1e-4, rtol=1e-4)
     assert np.isclose(float(w.sum().detach()), 1.0)
+
+
+def test_preconditioning_keeps_x_t_when_clean_and_the_network_when_pure_noise() -> None:
+    ab = torch.tensor([1.0, 0.5, 0.0])
+    c_skip, c_out = preconditioning(ab, 0.7)
+    torch.testing.assert_close(c_skip, torch.tensor([1.0, 0.49 * 0.5**0.5 / (0.5 + 0.49 * 0.5), 0.0]))
+    torch.testing.assert_close(c_out[[0, 2]], torch.tensor([0.0, 0.7]))
+    # Karras et al.'s c_skip, c_out at sigma^2 = (1 - ab) / ab = 1 for the middle one, x_t scaled by 1/sqrt(ab).
+    sigma2 = 1.0
+    assert float(c_skip[1]) == pytest.approx(0.49 / (sigma2 + 0.49) / 0.5**0.5)
+    assert float(c_out[1]) == pytest.approx(0.7 / (sigma2 + 0.49) ** 0.5)
+
+
+def test_skip_denoiser_returns_x_t_at_the_cleanest_step_and_style_reaches_the_time_embedding() -> None:
+    cfg = small_config()
+    cfg.sigma_data, cfg.style_in_time = 0.7, True
+    torch.manual_seed(0)
+    model = Denoiser(cfg).eval()
+    a = _inputs(cfg)
+    a["t"][:] = 0
+    with torch.no_grad():
+        out = model(**a)
+    ab0 = float(model.alphas_cumprod[0])
+    c_skip, c_out = preconditioning(torch.tensor(ab0), 0.7)
+    assert float(c_skip) > 0.99 and float(c_out) < 0.05
+    assert (out - a["x_t"]).abs().mean() < 0.1 * a["x_t"].abs().mean()
+    assert model.style_time is not None and Denoiser(small_config()).style_time is None

@@ -32,6 +32,13 @@ class GeneratorConfig:
     schedule: str = "cosine"
     sample_steps: int = 20
     huber_delta: float = 0.3
+    # x0 = c_skip(t) x_t + c_out(t) F (Karras et al.'s preconditioning, this sigma_data; 0 =
+    # the plain x0 output of the shipped model). Tried for issue #5 and not shipped: it fixed
+    # the plain output's blindness to x_t at low noise, but the 96-channel trunk cannot reach
+    # 219 of the 315 motion directions, so their noise passed through the skip (model card).
+    sigma_data: float = 0.0
+    # The prompt embedding also shifts the timestep embedding of every block, besides PAAN.
+    style_in_time: bool = False
     # Huber loss on frame-to-frame differences as well: x0 predictions otherwise jitter from
     # frame to frame far more than real motion (measured: 6x the wrist acceleration).
     velocity_weight: float = 1.0
@@ -39,6 +46,8 @@ class GeneratorConfig:
     p_drop_audio: float = 0.2
     p_drop_text: float = 0.2
     p_drop_style: float = 0.25
+    # Seed frames already show the style (speed, posture): the more often they are given,
+    # the more the model can read the style from them rather than from the prompt.
     p_drop_seed: float = 0.1
 
     def __post_init__(self) -> None:

@@ -14,6 +14,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from gesticulate.diffusion.config import GeneratorConfig
+from gesticulate.diffusion.scheduler import DDIMScheduler
 
 
 def sinusoid(positions: Tensor, dim: int) -> Tensor:
@@ -22,6 +23,17 @@ def sinusoid(positions: Tensor, dim: int) -> Tensor:
     freqs = torch.exp(-math.log(10000.0) * torch.arange(half, dtype=torch.float32, device=positions.device) / half)
     angles = positions.float()[..., None] * freqs
     return torch.cat([torch.sin(angles), torch.cos(angles)], dim=-1)
+
+
+def preconditioning(ab: Tensor, sigma_data: float) -> tuple[Tensor, Tensor]:
+    """(c_skip, c_out) with ``x0 = c_skip x_t + c_out F``: Karras et al.'s, for x_t = sqrt(ab) x0 + sqrt(1 - ab) eps.
+
+    With sigma^2 = (1 - ab) / ab, their c_skip x_t / sqrt(ab) and c_out, written without
+    dividing by ab (which reaches ~0 at the noisiest step).
+    """
+    sd2 = sigma_data * sigma_data
+    den = 1.0 - ab + sd2 * ab
+    return sd2 * ab.sqrt() / den, sigma_data * (1.0 - ab).sqrt() / den.sqrt()
 
 
 class Attention(nn.Module):
@@ -133,6 +145,7 @@ class Denoiser(nn.Module):
         self.null_style = nn.Parameter(torch.randn(cfg.style_dim) * 0.05)
         self.style_mlp = nn.Sequential(nn.Linear(cfg.style_dim, d), nn.GELU())
         self.time_mlp = nn.Sequential(nn.Linear(d, d), nn.SiLU(), nn.Linear(d, d))
+        self.style_time = nn.Linear(d, d) if cfg.style_in_time else None
         self.blocks = nn.ModuleList(Block(cfg) for _ in range(cfg.layers))
         self.out_norm = nn.LayerNorm(d)
         self.out = nn.Linear(d, cfg.motion_dim)
@@ -141,6 +154,8 @@ class Denoiser(nn.Module):
         band = (idx[:, None] - idx[None, :]).abs() <= half
         self.register_buffer("local_bias", torch.where(band, 0.0, -1e4), persistent=False)
         self.register_buffer("positions", sinusoid(idx, d), persistent=False)
+        ab = DDIMScheduler(cfg.train_steps, cfg.schedule).alphas_cumprod
+        self.register_buffer("alphas_cumprod", torch.tensor(ab, dtype=torch.float32), persistent=False)
 
     def forward(self, x_t: Tensor, t: Tensor, audio: Tensor, text: Tensor, seed: Tensor, style: Tensor, keep: Tensor) -> Tensor:
         b, n, _ = x_t.shape
@@ -154,7 +169,13 @@ class Denoiser(nn.Module):
         mem = k_text * self.text_in(text) + (1 - k_text) * self.null_text + self.positions[:n]
         sty = self.style_mlp(keep[:, 2:3] * style + (1 - keep[:, 2:3]) * self.null_style)
         temb = self.time_mlp(sinusoid(t, self.cfg.d_model))
+        if self.style_time is not None:
+            temb = temb + self.style_time(sty)
         bias = self.local_bias[:n, :n]
         for block in self.blocks:
             h = block(h, temb, mem, sty, bias)
-        return self.out(self.out_norm(h))
+        f = self.out(self.out_norm(h))
+        if self.cfg.sigma_data <= 0:
+            return f
+        c_skip, c_out = preconditioning(self.alphas_cumprod[t][:, None, None], self.cfg.sigma_data)
+        return c_skip * x_t + c_out * f
