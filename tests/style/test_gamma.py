@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -58,3 +60,27 @@ def test_every_bandai_label_has_prompts_and_paraphrases_land_near_them(enc) -> N
     assert canonical_style(owner[best[1]]) in {"tired", "sad"}
     assert owner[best[2]] == "proud"
     assert canonical_style("elderly") == "old"
+
+
+MODEL = Path(__file__).resolve().parents[2] / "models" / "generator"
+
+
+@pytest.mark.skipif(not (MODEL / "denoiser.onnx").is_file(), reason="no shipped generator in models/generator")
+def test_auto_gamma_weakens_the_style_of_the_shipped_model_where_the_transcript_conflicts(enc) -> None:
+    # The same windows sampled with the gamma eq. 24 gives for an agreeing and for a
+    # conflicting transcript: the conflicting one must stay closer to the unstyled motion.
+    from gesticulate.diffusion.sampler import Conditions, Generator
+
+    gen = Generator.load(MODEL, encoder=enc)
+    style = enc.embed(["energetic"])[0]
+    agree = auto_gamma("Let us go, this is amazing, I cannot wait!", "energetic", enc).gamma
+    conflict = auto_gamma("I am so exhausted, I just want to lie down and sleep.", "energetic", enc).gamma
+
+    def run(gamma: float, styled: bool = True) -> np.ndarray:
+        cond = Conditions(None, None, style if styled else None, gamma)
+        return np.stack([gen.sample_features(cond, gen.cfg.window, None, 8, np.random.default_rng(s)) for s in range(3)])
+
+    plain = run(0.0, styled=False)
+    d_agree, d_conflict = (float(np.abs(run(g) - plain).mean()) for g in (agree, conflict))
+    assert agree < conflict
+    assert d_conflict < d_agree
