@@ -103,13 +103,19 @@ class Retriever:
             self.threshold = float(doc["threshold"])
         self.text = self.encoder if self.encoder is not None else default_encoder()
         self._keywords = [{_stem(k) for k in u["keywords"]} for u in self.units]
-        self._phrases = [[tuple(_stem(t) for t in k.split()) for k in u["keywords"]] for u in self.units]
+        self._by_phrase: dict[tuple[str, ...], list[int]] = {}
+        for i, u in enumerate(self.units):
+            for k in u["keywords"]:
+                self._by_phrase.setdefault(tuple(_stem(t) for t in k.split()), []).append(i)
 
     def spoken_units(self, words: list[Word]) -> NDArray[np.bool_]:
         """Units one of whose keywords (a word or a phrase, stemmed) is spoken in ``words``."""
         stems = [_stem(w.text) for w in words]
         grams = {tuple(stems[i : i + n]) for n in (1, 2, 3) for i in range(len(stems) - n + 1)}
-        return np.array([any(p in grams for p in phrases) for phrases in self._phrases])
+        mask = np.zeros(len(self.units), bool)
+        for g in grams & self._by_phrase.keys():
+            mask[self._by_phrase[g]] = True
+        return mask
 
     def query(self, words: list[Word], features: NDArray, t0: float, t1: float) -> tuple[NDArray, NDArray, int]:
         """Encode the window [t0, t1) of the utterance's (frames, 44) raw features; returns frames, segment, first frame."""
@@ -121,10 +127,9 @@ class Retriever:
         if len(audio) < 8:
             audio = np.pad(audio, ((0, 8 - len(audio)), (0, 0)), mode="edge")
         toks = [normalize_word(w.text) for w in words]
-        vecs = self.text.word_features(toks)
+        sent, vecs = self.text.embed_with_words(toks)
         local = [Word(t, w.start - f0 / FPS, w.end - f0 / FPS) for t, w in zip(toks, words, strict=True)]
         text = frame_text(local, vecs, len(audio))
-        sent = self.text.embed([" ".join(toks)])[0]
         frames, seg = self.speech.encode(normalize(audio), text, sent)
         return frames, seg, f0
 
@@ -142,12 +147,12 @@ class Retriever:
         for n in WINDOW_WORDS:
             for s in range(0, max(1, len(words) - n + 1)):
                 win = words[s : s + n]
+                spoken = self.spoken_units(win) if self.keyword_gate else None
+                if spoken is not None and not spoken.any():
+                    continue  # no unit could win this window: skip the encoders
                 frames, seg, f0 = self.query(win, feats, win[0].start, win[-1].end + TAIL_S)
                 scores = self.segment @ seg - self.hub  # hubness-corrected cosine, as evaluated
-                if self.keyword_gate:
-                    spoken = self.spoken_units(win)
-                    if not spoken.any():
-                        continue
+                if spoken is not None:
                     scores = np.where(spoken, scores, -np.inf)
                 best = int(np.argmax(scores))
                 if scores[best] < self.threshold:

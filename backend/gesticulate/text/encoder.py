@@ -58,21 +58,36 @@ class TextEncoder:
             out[i] = v / max(float(np.linalg.norm(v)), 1e-12)
         return out
 
+    def embed_with_words(self, words: list[str]) -> tuple[Array, Array]:
+        """``embed([" ".join(words)])[0]`` and ``word_features(words)`` from one pass of the model when they share tokens."""
+        joined = " ".join(words)
+        enc = self._tokenizer.encode(words, is_pretokenized=True)
+        if not joined.strip() or len(words) > 96 or enc.ids != self._tokenizer.encode(joined).ids:
+            return self.embed([joined])[0], self.word_features(words)
+        hidden = self._hidden(enc.ids)
+        v = hidden.mean(axis=0)
+        sentence = v / max(float(np.linalg.norm(v)), 1e-12)
+        return sentence.astype(np.float32), _pool_words(hidden, enc.word_ids, len(words))
+
     def word_features(self, words: list[str], chunk: int = 96) -> Array:
         """(len(words), 384): each word's contextual vector, words taken in chunks that fit the model."""
         out = np.zeros((len(words), EMBED_DIM), dtype=np.float32)
         for start in range(0, len(words), chunk):
             part = words[start : start + chunk]
             enc = self._tokenizer.encode(part, is_pretokenized=True)
-            hidden = self._hidden(enc.ids)
-            sums = np.zeros((len(part), EMBED_DIM), dtype=np.float32)
-            counts = np.zeros(len(part))
-            for tok, wid in enumerate(enc.word_ids):
-                if wid is not None:
-                    sums[wid] += hidden[tok]
-                    counts[wid] += 1
-            out[start : start + len(part)] = sums / np.maximum(counts, 1)[:, None]
+            out[start : start + len(part)] = _pool_words(self._hidden(enc.ids), enc.word_ids, len(part))
         return out
+
+
+def _pool_words(hidden: Array, word_ids: list[int | None], n_words: int) -> Array:
+    """Mean of each word's token states."""
+    sums = np.zeros((n_words, EMBED_DIM), dtype=np.float32)
+    counts = np.zeros(n_words)
+    for tok, wid in enumerate(word_ids):
+        if wid is not None:
+            sums[wid] += hidden[tok]
+            counts[wid] += 1
+    return sums / np.maximum(counts, 1)[:, None]
 
 
 @lru_cache(maxsize=2)
