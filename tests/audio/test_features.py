@@ -52,3 +52,20 @@ def test_normalize_standardises_all_but_the_voicing_flag() -> None:
     cols = [c for c in range(FEATURE_DIM) if c != N_MELS + 1]
     np.testing.assert_allclose(z[:, cols].mean(0), 0, atol=1e-5)
     np.testing.assert_array_equal(z[:, N_MELS + 1], f[:, N_MELS + 1])
+
+
+def test_long_audio_is_analysed_in_pieces_that_join_without_a_trace(monkeypatch) -> None:
+    from gesticulate.audio import features
+
+    rng = np.random.default_rng(0)
+    t = np.arange(16000 * 70) / 16000
+    wave = (0.3 * np.sin(2 * np.pi * 180 * t * (1 + 0.1 * np.sin(t))) * (np.sin(2 * np.pi * 0.7 * t) > 0)
+            + 0.01 * rng.standard_normal(len(t))).astype(np.float32)
+    pieces = features.audio_features(wave, 16000)
+    monkeypatch.setattr(features, "CHUNK_S", 1e9)
+    whole = features.audio_features(wave, 16000)
+    assert pieces.shape == whole.shape == (70 * 30, features.FEATURE_DIM)
+    # Log-mel and energy are local: identical. Voicing and onsets take a per-piece reference level.
+    np.testing.assert_allclose(pieces[:, : features.N_MELS], whole[:, : features.N_MELS], atol=1e-4)
+    np.testing.assert_allclose(pieces[:, features.N_MELS + 2], whole[:, features.N_MELS + 2], atol=1e-4)
+    assert np.corrcoef(pieces[:, -1], whole[:, -1])[0, 1] > 0.95

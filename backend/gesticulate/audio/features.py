@@ -21,14 +21,35 @@ def n_frames_for(n_samples: int, sr: int = SAMPLE_RATE, fps: float = 30.0) -> in
     return int(np.floor(n_samples / sr * fps + 1e-6))
 
 
+CHUNK_S = 30.0  # longer audio is analysed in pieces, so memory stays flat however long the take
+PAD_S = 1.0  # context analysed on each side of a piece and then dropped
+
+
 def audio_features(wave: NDArray, sr: int = SAMPLE_RATE, fps: float = 30.0, n_frames: int | None = None) -> Array:
     """(n_frames, 44) features at times ``i / fps``; ``n_frames`` defaults to the audio's length."""
-    import librosa
-
     if sr != SAMPLE_RATE:
         raise ValueError(f"expected {SAMPLE_RATE} Hz audio, got {sr} Hz (resample first)")
     y = np.asarray(wave, dtype=np.float32).reshape(-1)
     n_out = n_frames_for(len(y), sr, fps) if n_frames is None else n_frames
+    chunk, pad = int(CHUNK_S * sr), int(PAD_S * sr)
+    times, feats = [], []
+    for start in range(0, max(len(y), 1), chunk):
+        lo = max(0, start - pad)
+        t, f = _analyse(y[lo : start + chunk + pad], sr)
+        t = t + lo / sr
+        keep = (t >= start / sr) & (t < (start + chunk) / sr) if len(y) > chunk else np.ones(len(t), bool)
+        times.append(t[keep])
+        feats.append(f[keep])
+    src_t, src = np.concatenate(times), np.concatenate(feats)
+    dst_t = np.arange(n_out) / fps
+    out = np.stack([np.interp(dst_t, src_t, src[:, c]) for c in range(src.shape[1])], axis=1)
+    return out.astype(np.float32)
+
+
+def _analyse(y: NDArray, sr: int) -> tuple[NDArray, NDArray]:
+    """Hop times (s) and the 44 channels at each 10 ms hop of one piece of audio."""
+    import librosa
+
     if len(y) < 2048:
         y = np.pad(y, (0, 2048 - len(y)))
     mel = librosa.feature.melspectrogram(y=y, sr=sr, n_fft=1024, hop_length=HOP, n_mels=N_MELS, fmin=50, fmax=7600)
@@ -44,10 +65,7 @@ def audio_features(wave: NDArray, sr: int = SAMPLE_RATE, fps: float = 30.0, n_fr
     feats = np.concatenate(
         [log_mel[:, :n].T, log_f0[:, None], voiced[:n, None].astype(np.float64), log_energy[:n, None], onset[:n, None]], axis=1
     )
-    src_t = np.arange(n) * HOP / sr
-    dst_t = np.arange(n_out) / fps
-    out = np.stack([np.interp(dst_t, src_t, feats[:, c]) for c in range(feats.shape[1])], axis=1)
-    return out.astype(np.float32)
+    return np.arange(n) * HOP / sr, feats
 
 
 def normalize(features: NDArray) -> Array:
