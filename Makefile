@@ -10,7 +10,7 @@ APT_RUN  := python3 python3-venv nodejs npm wordnet-base
 APT_TEST := chromium fonts-dejavu-core espeak-ng
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 
-.PHONY: run test serve lint pytest frontend-test e2e apt-run apt-test check-node clean bench-import check-retarget
+.PHONY: run test serve lint pytest frontend-test e2e apt-run apt-test check-node clean bench-import check-retarget bench bench-load measure
 
 run: apt-run check-node $(VENV)/.runtime node_modules/.installed frontend/dist/index.html
 	$(PY) -m gesticulate serve --host $(HOST) --port $(PORT)
@@ -71,6 +71,18 @@ check-retarget: $(VENV)/.runtime
 
 bench-import: $(VENV)/.runtime
 	$(PY) benchmarks/bench_import.py
+
+# The pipeline end to end on the BEAT2 speech (64 s, with and without a transcript) and 10 minutes of it.
+bench: $(VENV)/.runtime
+	$(PY) -m gesticulate bench --json build/bench.json
+
+# 16 takes of 30 s speech, 4 at a time, against a server of its own on 127.0.0.1 (needs espeak-ng).
+bench-load: $(VENV)/.runtime
+	$(PY) benchmarks/load_takes.py
+
+# Upload-to-first-frame, frame rate and audio sync in headless Chromium.
+measure: frontend/dist/index.html
+	CI=1 npm run measure --workspace e2e
 
 clean:
 	rm -rf build frontend/dist test-results e2e/test-results
