@@ -27,6 +27,7 @@ class Region:
 
 
 CONTEXT = 10  # frames held fixed on each side of a region inside its window, at least
+MAX_BATCH = 16  # windows per model call: past this, batching saves little time and memory grows with the take
 
 
 def window_around(region: Region, n_frames: int, window: int) -> int:
@@ -62,8 +63,8 @@ def masked_resample(
 ) -> Array:
     """``features`` (T, D) normalised, with each region drawn again given everything outside it.
 
-    Regions that fit one model window share it; all windows are sampled in one batch, each
-    seeing the frames outside its regions as they were before resampling.
+    Regions that fit one model window share it; windows are sampled in batches, each seeing
+    the frames outside its regions as they were before resampling.
     """
     out = np.array(features, dtype=np.float32, copy=True)
     n, dim = out.shape
@@ -72,17 +73,20 @@ def masked_resample(
     groups = group_regions([r for r in spans if r.stop > r.start], w)
     if not groups:
         return out
-    starts = [window_around(Region(g[0].start, g[-1].stop), n, w) for g in groups]
-    known = np.zeros((len(groups), w, dim), np.float32)
-    mask = np.zeros((len(groups), w), bool)
-    for b, (group, start) in enumerate(zip(groups, starts, strict=True)):
-        stop = min(n, start + w)
-        known[b, : stop - start] = out[start:stop]
-        mask[b, : stop - start] = True
-        for r in group:
-            mask[b, r.start - start : r.stop - start] = False
-    wins = generator.sample_windows(known, mask, cond, starts, steps, rng)
-    for b, (group, start) in enumerate(zip(groups, starts, strict=True)):
-        for r in group:
-            out[r.start : r.stop] = wins[b, r.start - start : r.stop - start]
+    before = out.copy()  # every window sees the frames as they were before any resampling
+    for first in range(0, len(groups), MAX_BATCH):
+        batch = groups[first : first + MAX_BATCH]
+        starts = [window_around(Region(g[0].start, g[-1].stop), n, w) for g in batch]
+        known = np.zeros((len(batch), w, dim), np.float32)
+        mask = np.zeros((len(batch), w), bool)
+        for b, (group, start) in enumerate(zip(batch, starts, strict=True)):
+            stop = min(n, start + w)
+            known[b, : stop - start] = before[start:stop]
+            mask[b, : stop - start] = True
+            for r in group:
+                mask[b, r.start - start : r.stop - start] = False
+        wins = generator.sample_windows(known, mask, cond, starts, steps, rng)
+        for b, (group, start) in enumerate(zip(batch, starts, strict=True)):
+            for r in group:
+                out[r.start : r.stop] = wins[b, r.start - start : r.stop - start]
     return out
