@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import re
 import struct
-from datetime import timedelta
 from functools import cache
 
 import numpy as np
@@ -37,13 +36,13 @@ SLACK_SAMPLES = 16000
 
 
 def fuzz_settings(max_examples: int) -> settings:
-    # The deadline catches a hang (a lying header once took 8 s), with room for a busy CI machine:
-    # typical examples take under 50 ms.
+    # No per-example deadline (on a busy machine it fails by chance); the lying-header blow-up (8 s,
+    # 1.5 GB) is caught by the output-size bound each example checks.
     return settings(
         max_examples=max_examples,
         derandomize=True,
         database=None,
-        deadline=timedelta(seconds=5),
+        deadline=None,
         suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
     )
 

@@ -50,7 +50,9 @@ def features_to_motion(
     path = xz + np.cumsum(np.concatenate([np.zeros((1, 2)), features[1:, :2]]), axis=0)
     root[:, [0, 2]] = path
     root[:, 1] = features[:, 2]
-    quats = sixd_to_quat(features[:, ROOT_DIMS:].reshape(n, skeleton.num_joints, 6))
+    sixd = features[:, ROOT_DIMS:].reshape(n, skeleton.num_joints, 6)
+    # In pieces: the conversion's temporaries would otherwise grow with the take (10 min: ~250 MB).
+    quats = np.concatenate([sixd_to_quat(sixd[i : i + 3000]) for i in range(0, n, 3000)]) if n else sixd_to_quat(sixd)
     return Motion(skeleton, fps, root, quats, dict(meta or {}))
 
 
