@@ -100,3 +100,18 @@ def test_independent_parser_sees_the_same_joint_positions(tmp_path, skeleton):
         for joint, _, _ in root.layout():
             p = joint.PositionWorld
             np.testing.assert_allclose([p.x, p.y, p.z], ours[frame, skeleton.index(joint.Name)], atol=1e-3)
+
+
+def test_huge_angles_are_taken_modulo_a_turn() -> None:
+    """Found by fuzzing: 1e200 degrees overflowed the axis-angle conversion into NaN quaternions."""
+    import numpy as np
+
+    from gesticulate.formats.bvh import parse_bvh
+
+    text = ("HIERARCHY\nROOT a\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+            " End Site\n {\n  OFFSET 0 1 0\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.033333\n"
+            "0 0 0 1e200 0 0\n0 0 0 390 -370 0\n")
+    m = parse_bvh(text).to_motion()
+    assert np.all(np.isfinite(m.rotations))
+    same = parse_bvh(text.replace("390 -370", "30 -10")).to_motion()
+    np.testing.assert_allclose(np.abs(np.sum(m.rotations[1] * same.rotations[1], -1)), 1.0, atol=1e-9)

@@ -73,7 +73,8 @@ class Bvh:
             # Compose the joint's rotation channels in the order they are listed.
             for c in (c for c in self.channels[joint] if c in _ROTATION_CHANNELS):
                 axis = np.zeros((t, 3))
-                axis[:, "XYZ".index(c[0])] = np.radians(self.values[:, cols[c]])
+                # Angles are taken modulo a turn first: a damaged file's 1e200 degrees would overflow.
+                axis[:, "XYZ".index(c[0])] = np.radians(np.remainder(self.values[:, cols[c]] + 180.0, 360.0) - 180.0)
                 out[:, joint] = quat_multiply(out[:, joint], axis_angle_to_quat(axis))
         return quat_continuous(out, axis=0)
 
