@@ -102,14 +102,14 @@ def _hwm_kb(pid: int) -> int:
 def _children(pid: int) -> list[int]:
     """Every descendant of `pid` (the recognition worker processes)."""
     kids: list[int] = []
-    todo = [pid]
-    while todo:
-        p = todo.pop()
+    pending = [pid]
+    while pending:
+        p = pending.pop()
         try:
             for task in Path(f"/proc/{p}/task").iterdir():
                 text = (task / "children").read_text().split()
                 kids += [int(c) for c in text]
-                todo += [int(c) for c in text]
+                pending += [int(c) for c in text]
         except (FileNotFoundError, ProcessLookupError):
             continue
     return kids

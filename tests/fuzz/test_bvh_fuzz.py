@@ -11,27 +11,16 @@ import re
 from dataclasses import dataclass, field
 
 import numpy as np
-from hypothesis import HealthCheck, event, example, given, settings
+from hypothesis import event, example, given
 from hypothesis import strategies as st
 
 from gesticulate.formats.bvh import MAX_DEPTH, Bvh, BvhError, format_bvh, parse_bvh
 from gesticulate.motion.rotations import quat_to_matrix
+from tests.fuzz.settings import fuzz_settings
 
 ROTATIONS = ("Xrotation", "Yrotation", "Zrotation")
 POSITIONS = ("Xposition", "Yposition", "Zposition")
 ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
-
-
-def fuzz_settings(max_examples: int) -> settings:
-    # No per-example deadline: on a machine busy with other jobs one example once took over 15 s, and a
-    # deadline turns that into a flaky failure. Hangs and blow-ups are caught by the timed test below.
-    return settings(
-        max_examples=max_examples,
-        derandomize=True,
-        database=None,
-        deadline=None,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
-    )
 
 
 @dataclass

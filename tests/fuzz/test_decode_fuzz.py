@@ -12,11 +12,12 @@ import struct
 from functools import cache
 
 import numpy as np
-from hypothesis import HealthCheck, event, example, given, settings
+from hypothesis import event, example, given
 from hypothesis import strategies as st
 
 from gesticulate.audio.decode import AudioDecodeError, decode_audio
 from tests.audio.test_decode import encode, sine
+from tests.fuzz.settings import fuzz_settings
 
 # name: container, codec, sample format (None: the encoder's first)
 FORMATS = {
@@ -33,18 +34,6 @@ SECONDS = 0.5
 # byte at it, so 16 kHz output has at most 8 samples per input byte; the slack covers codec frames.
 SAMPLES_PER_BYTE = 8
 SLACK_SAMPLES = 16000
-
-
-def fuzz_settings(max_examples: int) -> settings:
-    # No per-example deadline (on a busy machine it fails by chance); the lying-header blow-up (8 s,
-    # 1.5 GB) is caught by the output-size bound each example checks.
-    return settings(
-        max_examples=max_examples,
-        derandomize=True,
-        database=None,
-        deadline=None,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
-    )
 
 
 @cache

@@ -59,6 +59,15 @@ class Conditions:
     style: Array | None  # (384,) prompt embedding
     gamma: float = 0.0  # eq. 23: 0 = the styled prediction, 1 = no style, < 0 = amplified style
 
+    def delayed(self, n: int) -> Conditions:
+        """The same conditions starting ``n`` frames later (zeros in front), for frames before the run's first."""
+        if n <= 0:
+            return self
+        return Conditions(
+            None if self.audio is None else pad_front(self.audio, n), None if self.text is None else pad_front(self.text, n),
+            self.style, self.gamma,
+        )
+
 
 @dataclass
 class Generator:
@@ -138,27 +147,38 @@ class Generator:
         return x.astype(np.float32)
 
     def sample_features(
-        self, cond: Conditions, n_frames: int, seed_features: Array | None, steps: int, rng: np.random.Generator
+        self, cond: Conditions, n_frames: int, seed_features: Array | None, steps: int, rng: np.random.Generator,
+        known: Array | None = None, mask: NDArray[np.bool_] | None = None, progress: Callable[[float], None] | None = None,
     ) -> Array:
-        """(S + n_frames, D) normalised features: the seed frames (if any) then ``n_frames`` new ones."""
+        """(S + n_frames, D) normalised features: the seed frames (if any) then ``n_frames`` new ones.
+
+        Windows overlap by ``seed_frames``, each seeded by the one before. ``known`` (n_frames, D) is held
+        wherever ``mask`` is set (inpainting); ``progress`` gets the fraction of windows done.
+        """
         cfg = self.cfg
         w, s = cfg.window, cfg.seed_frames
         out = np.zeros((0, cfg.motion_dim), np.float32) if seed_features is None else seed_features[-s:].astype(np.float32)
-        offset = len(out)  # conditions are indexed from the first new frame
+        offset = len(out)  # out[offset + i] is frame i of the run
+        n_windows = max(1, int(np.ceil(max(0, n_frames - w) / (w - s))) + 1)
+        done = 0
         while len(out) - offset < n_frames:
-            known = np.zeros((w, cfg.motion_dim), np.float32)
-            mask = np.zeros(w, bool)
-            if len(out) >= s:
-                known[:s], mask[:s] = out[-s:], True
-            start = len(out) - offset - int(mask.sum())
-            cond_start = max(start, 0)
-            shifted = Conditions(
-                None if cond.audio is None else pad_front(cond.audio, -start),
-                None if cond.text is None else pad_front(cond.text, -start),
-                cond.style, cond.gamma,
-            ) if start < 0 else cond
-            win = self.sample_window(known, mask, shifted, cond_start, steps, rng)
-            out = np.concatenate([out, win[int(mask.sum()) :]])
+            win_known = np.zeros((w, cfg.motion_dim), np.float32)
+            win_mask = np.zeros(w, bool)
+            n_seed = s if len(out) >= s else 0
+            if n_seed:
+                win_known[:s], win_mask[:s] = out[-s:], True
+            start = len(out) - offset - n_seed  # run frame of the window's first frame (< 0 over seed frames)
+            if known is not None and mask is not None:
+                t0, t1 = max(start, 0), min(start + w, n_frames)
+                if t1 > t0:
+                    sl = slice(t0 - start, t1 - start)
+                    win_known[sl] = np.where(mask[t0:t1, None], known[t0:t1], win_known[sl])
+                    win_mask[sl] |= mask[t0:t1]
+            win = self.sample_window(win_known, win_mask, cond.delayed(-start), max(start, 0), steps, rng)
+            out = np.concatenate([out, win[n_seed:]])
+            done += 1
+            if progress is not None:
+                progress(min(1.0, done / n_windows))
         return out[: offset + n_frames]
 
     def generate(

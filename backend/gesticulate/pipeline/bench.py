@@ -9,6 +9,7 @@ models are loaded before the clock starts, as a server has them loaded.
 from __future__ import annotations
 
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -93,15 +94,15 @@ def run_bench(speech: Path | None = None, long_minutes: float = 10.0, threads: i
 
 
 def _cpus() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                import os
+    models = [line.split(":", 1)[1].strip() for line in _cpuinfo().splitlines() if line.startswith("model name")]
+    return f"{os.cpu_count()} x {models[0]}" if models else f"{os.cpu_count()} CPUs"
 
-                return f"{os.cpu_count()} x {line.split(':', 1)[1].strip()}"
+
+def _cpuinfo() -> str:
+    try:
+        return Path("/proc/cpuinfo").read_text()
     except OSError:
-        pass
-    return "unknown"
+        return ""
 
 
 def format_bench(report: dict[str, Any]) -> str:

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from gesticulate.blending.crossfade import fade_weights
 from gesticulate.blending.resample import Region, masked_resample
 from gesticulate.diffusion.representation import motion_to_features
-from gesticulate.diffusion.sampler import Conditions, Generator, pad_front
+from gesticulate.diffusion.sampler import Conditions, Generator
 from gesticulate.library.store import GestureLibrary
 from gesticulate.motion.motion import resample
 from gesticulate.retrieval.inference import Placement
@@ -99,35 +99,9 @@ def generate_timeline(
     rng: np.random.Generator, progress: Progress | None = None,
 ) -> Array:
     """(T, D) normalised features: windows seeded by their predecessor, ``known`` frames held where ``mask`` is set."""
-    cfg = generator.cfg
-    w, s = cfg.window, cfg.seed_frames
     n = len(known)
-    out = np.zeros((0, cfg.motion_dim), np.float32) if seed is None else seed[-s:].astype(np.float32)
-    offset = len(out)  # out[offset + i] is timeline frame i
-    n_windows = max(1, int(np.ceil(max(0, n - w) / (w - s))) + 1)
-    done = 0
-    while len(out) - offset < n:
-        win_known = np.zeros((w, cfg.motion_dim), np.float32)
-        win_mask = np.zeros(w, bool)
-        n_seed = min(s, len(out)) if len(out) >= s else 0
-        if n_seed:
-            win_known[:n_seed], win_mask[:n_seed] = out[-n_seed:], True
-        start = len(out) - offset - n_seed  # timeline frame of the window's first frame (< 0 over a seed pose)
-        t0, t1 = max(start, 0), min(start + w, n)
-        if t1 > t0:
-            win_known[t0 - start : t1 - start] = np.where(mask[t0:t1, None], known[t0:t1], win_known[t0 - start : t1 - start])
-            win_mask[t0 - start : t1 - start] |= mask[t0:t1]
-        win_cond = cond if start >= 0 else Conditions(
-            None if cond.audio is None else pad_front(cond.audio, -start),
-            None if cond.text is None else pad_front(cond.text, -start),
-            cond.style, cond.gamma,
-        )
-        win = generator.sample_window(win_known, win_mask, win_cond, max(start, 0), steps, rng)
-        out = np.concatenate([out, win[n_seed:]])
-        done += 1
-        if progress is not None:
-            progress(min(1.0, done / n_windows))
-    return out[offset : offset + n]
+    feats = generator.sample_features(cond, n, seed, steps, rng, known, mask, progress)
+    return feats[len(feats) - n :]
 
 
 def crossfade_seams(features: Array, clips: list[Clip]) -> Array:
@@ -170,13 +144,9 @@ def resample_seams(
     if seed is None:
         return masked_resample(generator, features, regions, cond, steps, rng)
     s = len(seed)
-    padded = Conditions(
-        None if cond.audio is None else pad_front(cond.audio, s), None if cond.text is None else pad_front(cond.text, s),
-        cond.style, cond.gamma,
-    )
     # The seed frames themselves are never redrawn: a region reaching before frame 0 starts at it.
     shifted = [Region(max(r.start, 0) + s, r.stop + s) for r in regions]
-    full = masked_resample(generator, np.concatenate([seed, features]), shifted, padded, steps, rng)
+    full = masked_resample(generator, np.concatenate([seed, features]), shifted, cond.delayed(s), steps, rng)
     return full[s:]
 
 

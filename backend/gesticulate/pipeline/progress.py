@@ -7,15 +7,9 @@ import time
 from dataclasses import dataclass, field
 from typing import TextIO
 
-from gesticulate.pipeline.synthesize import STAGE_WEIGHTS, STAGES
+from gesticulate.pipeline.synthesize import overall_fraction
 
 WIDTH = 30
-
-
-def overall_fraction(stage: str, fraction: float) -> float:
-    """The whole job's fraction done when ``stage`` is ``fraction`` done (stages weighted by their usual share)."""
-    done = sum(STAGE_WEIGHTS[s] for s in STAGES[: STAGES.index(stage)])
-    return min(1.0, done + STAGE_WEIGHTS[stage] * fraction)
 
 
 @dataclass

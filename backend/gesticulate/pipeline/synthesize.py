@@ -42,6 +42,12 @@ MAX_STYLE_CHARS = 200  # a style command is a phrase; longer input is cut, not r
 Progress = Callable[[str, float], None]
 
 
+def overall_fraction(stage: str, fraction: float) -> float:
+    """The whole run's fraction done when ``stage`` is ``fraction`` done (stages weighted by their usual share)."""
+    done = sum(STAGE_WEIGHTS[s] for s in STAGES[: STAGES.index(stage)])
+    return min(1.0, done + STAGE_WEIGHTS[stage] * fraction)
+
+
 class SynthesisError(ValueError):
     """A request the pipeline cannot serve; the message is meant for the user."""
 

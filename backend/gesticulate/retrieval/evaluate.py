@@ -201,7 +201,8 @@ def evaluate_model(model_dir: Path, data: RetrievalData, seed: int = 0, robustne
         "frame": frame_accuracy(q_frames, m_frames, units, rng),
         **segment_scores(scores, units, data.unit_types, np.random.default_rng(seed + 1)),
         "no_hub_correction": segment_scores(q_seg @ m_seg.T, units, data.unit_types, np.random.default_rng(seed + 1)),
-        # As the run-time Retriever ranks (keyword_gate): units whose keywords are spoken first, by learned score.
+        # Close to the run-time keyword_gate: units with a spoken keyword first, by learned score (single-word
+        # keywords here; the Retriever also matches phrases such as "thank you").
         "keyword_gated": segment_scores(scores + 1e3 * (keyword_scores(data, test) > 0), units, data.unit_types,
                                         np.random.default_rng(seed + 1)),
     }

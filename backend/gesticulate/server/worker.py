@@ -15,7 +15,8 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
-from gesticulate.pipeline import STAGE_WEIGHTS, STAGES, SynthesisRequest
+from gesticulate.pipeline import STAGES, SynthesisRequest
+from gesticulate.pipeline.synthesize import overall_fraction as synthesis_fraction
 from gesticulate.server.store import TakeStore, utc_now
 from gesticulate.server.synth_process import SynthProcess
 
@@ -28,8 +29,7 @@ def overall_fraction(stage: str, stage_fraction: float) -> float:
     """The whole take's fraction done when `stage` is `stage_fraction` done."""
     if stage == "save":
         return 1.0 - _SAVE_SHARE + _SAVE_SHARE * stage_fraction
-    done = sum(STAGE_WEIGHTS[s] for s in STAGES[: STAGES.index(stage)])
-    return min(1.0, done + STAGE_WEIGHTS[stage] * stage_fraction) * (1.0 - _SAVE_SHARE)
+    return synthesis_fraction(stage, stage_fraction) * (1.0 - _SAVE_SHARE)
 
 
 @dataclass
