@@ -118,6 +118,8 @@ def _cmd_train_generator(args: argparse.Namespace) -> int:
 
     tc = TrainConfig(data_root="" if args.no_default_data else str(Path(args.data_root)), extra=list(args.data or []),
                      minutes=args.minutes, max_steps=args.steps, batch=args.batch, seed=args.seed, threads=args.threads)
+    if args.p_speech is not None:
+        tc = replace(tc, p_speech=args.p_speech)
     if args.out:
         tc = replace(tc, out_dir=args.out)
     if args.checkpoint_dir:
@@ -132,7 +134,7 @@ def _cmd_train_generator(args: argparse.Namespace) -> int:
 def _cmd_eval_generator(args: argparse.Namespace) -> int:
     from gesticulate.evaluation.generator_metrics import format_report, run_evaluation
 
-    report = run_evaluation(Path(args.data_root), Path(args.model) if args.model else None, steps=args.steps)
+    report = run_evaluation(Path(args.data_root), Path(args.model) if args.model else None, steps=args.steps, seeds=args.seeds)
     print(format_report(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
@@ -241,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--batch", type=int, default=16, help="windows per step and process")
     gen.add_argument("--seed", type=int, default=0)
     gen.add_argument("--threads", type=int, default=0, help="torch threads per process (0: default)")
+    gen.add_argument("--p-speech", type=float, help="share of training windows drawn from takes with speech (default: 0.5)")
     gen.add_argument("--out", help="model folder for the ONNX export (default: models/generator)")
     gen.add_argument("--checkpoint-dir", help="torch checkpoint folder (default: build/generator)")
     gen.add_argument("--config", help="GeneratorConfig JSON (model size, window, dropout; default: the shipped sizes)")
@@ -266,6 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--data-root", default=str(default_data_root()))
     ev.add_argument("--model", help="generator folder (default: models/generator)")
     ev.add_argument("--steps", type=int, default=None, help="DDIM steps (default: the model's)")
+    ev.add_argument("--seeds", type=int, default=10, help="samples per condition and prompt (default: %(default)s)")
     ev.add_argument("--json", help="also write the figures to this JSON file")
     ev.set_defaults(func=_cmd_eval_generator)
     evr = eval_cmd.add_parser("retrieval", help="the paper's retrieval tables (1 and 5) on the held-out split")

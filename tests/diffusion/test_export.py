@@ -80,3 +80,52 @@ def test_export_is_fp32_onnx(exported) -> None:
     _, _, folder, _ = exported
     model = onnx.load(str(Path(folder) / "denoiser.onnx"))
     assert model.graph.input[0].type.tensor_type.elem_type == onnx.TensorProto.FLOAT
+
+
+def test_sampler_on_basis_axes_returns_full_features_and_known_frames_exactly(tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    from gesticulate.diffusion.representation import MotionBasis
+
+    cfg = replace(small_config(), motion_dim=12, basis_dims=12, smooth_frames=2.0)
+    torch.manual_seed(0)
+    model = Denoiser(cfg).eval()
+    export_denoiser(model, cfg, tmp_path / "denoiser.onnx")
+    rng = np.random.default_rng(3)
+    raw = rng.standard_normal((500, 12)) @ rng.standard_normal((12, 315)) * 0.1
+    normalizer = Normalizer.fit(raw)
+    basis = MotionBasis.fit(normalizer.encode(raw), normalizer, 12)
+    runs = []
+    known = normalizer.encode(raw[:90]).astype(np.float32) + 0.5  # off the axes: must still come back as given
+    mask = np.zeros(90, bool)
+    mask[30:50] = True
+    for denoise in (onnx_denoiser(tmp_path / "denoiser.onnx"), TorchDenoise(model)):
+        gen = Generator(cfg, normalizer, denoise, None, basis)
+        assert gen.feature_dim == 315
+        feats = gen.sample_features(Conditions(None, None, None, 0.0), 90, None, 3, np.random.default_rng(0), known, mask)
+        assert feats.shape == (90, 315)
+        np.testing.assert_array_equal(feats[30:50], known[30:50])
+        runs.append(feats)
+    np.testing.assert_allclose(runs[0], runs[1], atol=1e-3)
+
+
+def test_smoothing_removes_frame_to_frame_noise_and_keeps_slow_motion() -> None:
+    from gesticulate.diffusion.sampler import smooth_in_time
+
+    rng = np.random.default_rng(0)
+    t = np.arange(120) / 30.0
+    slow = np.sin(2 * np.pi * 1.0 * t)[None, :, None]  # a 1 Hz gesture
+    noise = 0.1 * rng.standard_normal((1, 120, 1))
+    out = smooth_in_time(slow + noise, 2.0)
+    assert np.abs(np.diff(out - slow, axis=1)).mean() < 0.25 * np.abs(np.diff(noise, axis=1)).mean()
+    assert np.abs(out - slow)[:, 10:-10].max() < 0.2  # the gesture itself kept (1 Hz loses ~8 %)
+    np.testing.assert_array_equal(smooth_in_time(slow, 0.0), slow)
+    np.testing.assert_allclose(smooth_in_time(np.ones((2, 30, 3)), 2.0), 1.0)
+
+
+def test_generator_refuses_a_basis_config_without_its_basis(exported) -> None:
+    from dataclasses import replace
+
+    cfg, _, folder, normalizer = exported
+    with pytest.raises(ValueError, match="basis"):
+        Generator(replace(cfg, motion_dim=12, basis_dims=12), normalizer, onnx_denoiser(folder / "denoiser.onnx"))

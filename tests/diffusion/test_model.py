@@ -102,4 +102,6 @@ def test_skip_denoiser_returns_x_t_at_the_cleanest_step_and_style_reaches_the_ti
     c_skip, c_out = preconditioning(torch.tensor(ab0), 0.7)
     assert float(c_skip) > 0.99 and float(c_out) < 0.05
     assert (out - a["x_t"]).abs().mean() < 0.1 * a["x_t"].abs().mean()
-    assert model.style_time is not None and Denoiser(small_config()).style_time is None
+    from dataclasses import replace
+
+    assert model.style_time is not None and Denoiser(replace(small_config(), style_in_time=False)).style_time is None

@@ -122,7 +122,7 @@ def test_generation_keeps_known_frames_exactly(synthesizer: Synthesizer, conditi
     n = 300
     clips = place_clips(layout(synthesizer, 7), synthesizer.library, synthesizer.generator, n, 8)
     clips = [dataclasses.replace(c, fade_in=0, fade_out=0) for c in clips if c.stop <= n]
-    known, mask = known_frames(clips, n, synthesizer.generator.cfg.motion_dim)
+    known, mask = known_frames(clips, n, synthesizer.generator.feature_dim)
     assert mask.any()
     out = generate_timeline(synthesizer.generator, conditions, known, mask, None, 8, np.random.default_rng(0))
     np.testing.assert_allclose(out[mask], known[mask], atol=1e-5)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from gesticulate.diffusion.config import GeneratorConfig
-from gesticulate.diffusion.representation import Normalizer
+from gesticulate.diffusion.representation import MotionBasis, Normalizer
 from gesticulate.text.encoder import default_encoder
 from gesticulate.training.data import (
     CONVERSATIONAL,
@@ -62,14 +62,19 @@ def test_bandai_split_holds_out_whole_takes(data_root: Path) -> None:
 
 def test_window_sampler_drops_conditions_independently(tmp_path: Path) -> None:
     clips = load_beat_folder(write_beat_folder(tmp_path / "beat", takes=1, seconds=5.0), default_encoder())
-    cfg = GeneratorConfig(window=60, seed_frames=10, p_drop_audio=0.5, p_drop_text=0.5, p_drop_style=0.5, p_drop_seed=0.5)
+    cfg = GeneratorConfig(window=60, seed_frames=10, p_drop_audio=0.5, p_drop_text=0.5, p_drop_style=0.5, p_drop_seed=0.5,
+                          motion_dim=16, basis_dims=16)
     styled = [clips[0].slice(0, 150, "styled")]
     styled[0].style, styled[0].audio, styled[0].text = "happy", None, None
-    norm = Normalizer.fit(np.concatenate([c.motion for c in clips]).astype(np.float64))
+    raw = np.concatenate([c.motion for c in clips]).astype(np.float64)
+    norm = Normalizer.fit(raw)
+    basis = MotionBasis.fit(norm.encode(raw), norm, 16)
     table = {"happy": np.eye(384, dtype=np.float32)[:3], "normal": np.eye(384, dtype=np.float32)[3:5]}
-    sampler = WindowSampler(styled, clips, cfg, norm, table, p_speech=0.5)
+    with pytest.raises(ValueError, match="basis"):
+        WindowSampler(styled, clips, cfg, norm, table, p_speech=0.5)
+    sampler = WindowSampler(styled, clips, cfg, norm, table, p_speech=0.5, basis=basis)
     b = sampler.sample(400, np.random.default_rng(0))
-    assert b.x0.shape == (400, 60, 315) and b.seed.shape == (400, 10, 315) and b.keep.shape == (400, 4)
+    assert b.x0.shape == (400, 60, 16) and b.seed.shape == (400, 10, 16) and b.keep.shape == (400, 4)
     np.testing.assert_array_equal(b.seed, b.x0[:, :10])
     for c in range(4):
         assert 0.1 < b.keep[:, c].mean() < 0.7

@@ -2,6 +2,7 @@ import json
 import os
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -21,10 +22,11 @@ def test_train_loop_saves_a_model_the_runtime_can_sample(tmp_path: Path) -> None
     beat = write_beat_folder(tmp_path / "beat")
     tc = TrainConfig(data_root="", extra=[f"beat:{beat}"], max_steps=4, batch=2, out_dir=str(tmp_path / "model"),
                      checkpoint_dir=str(tmp_path / "ckpt"), log_every=2, threads=1)
-    result = train(small_config(), tc)
+    cfg = replace(small_config(), motion_dim=16, basis_dims=16)  # the shipped kind: the denoiser on principal axes
+    result = train(cfg, tc)
     assert result.steps == 4 and result.world_size == 1 and np.isfinite(result.final_loss)
     assert [s for s, _ in result.loss_curve] == [2, 4]
-    for name in ("config.json", "normalizer.npz", "train.json", "denoiser.onnx"):
+    for name in ("config.json", "normalizer.npz", "basis.npz", "train.json", "denoiser.onnx"):
         assert (tmp_path / "model" / name).is_file()
     assert (tmp_path / "ckpt" / "denoiser.pt").is_file() and (tmp_path / "ckpt" / "config.json").is_file()
     # train.json names its paths relative to the repository, never this machine's absolute ones.

@@ -9,8 +9,16 @@ from pathlib import Path
 
 @dataclass
 class GeneratorConfig:
-    # Shapes of the inputs (see representation.py, audio/features.py, text/encoder.py).
-    motion_dim: int = 315
+    # Shapes of the inputs (see representation.py, audio/features.py, text/encoder.py). With a
+    # motion basis, ``motion_dim`` is its number of axes: the denoiser works on those.
+    motion_dim: int = 48
+    # Principal axes of the motion the denoiser works on (MotionBasis; 0 = the 315 normalised
+    # features themselves, as the first shipped model). Whitened: every axis unit variance.
+    basis_dims: int = 48
+    basis_whiten: bool = True
+    # Share of the basis fit given to the frames with speech (0: every frame counts once; they are
+    # ~5 % of the frames here, so BEAT2's legs and fingers would otherwise barely shape the axes).
+    basis_speech_share: float = 0.5
     audio_dim: int = 44
     text_dim: int = 384
     style_dim: int = 384
@@ -31,14 +39,17 @@ class GeneratorConfig:
     train_steps: int = 1000
     schedule: str = "cosine"
     sample_steps: int = 20
+    # Gaussian low-pass along time of each sampled window, in frames (0: none); a sampling
+    # setting, changeable without retraining (sampler.smooth_in_time).
+    smooth_frames: float = 2.0
     huber_delta: float = 0.3
-    # x0 = c_skip(t) x_t + c_out(t) F (Karras et al.'s preconditioning, this sigma_data; 0 =
-    # the plain x0 output of the shipped model). Tried for issue #5 and not shipped: it fixed
-    # the plain output's blindness to x_t at low noise, but the 96-channel trunk cannot reach
-    # 219 of the 315 motion directions, so their noise passed through the skip (model card).
-    sigma_data: float = 0.0
+    # x0 = c_skip(t) x_t + c_out(t) F (Karras et al.'s preconditioning, this sigma_data; 0 = a
+    # plain x0 output). The plain output learned to ignore x_t and drew a near-still mean pose
+    # whatever the prompt; the skip needs every motion axis within the trunk's reach (basis_dims
+    # <= d_model), or the noise on the others passes through it (model card).
+    sigma_data: float = 1.0
     # The prompt embedding also shifts the timestep embedding of every block, besides PAAN.
-    style_in_time: bool = False
+    style_in_time: bool = True
     # Huber loss on frame-to-frame differences as well: x0 predictions otherwise jitter from
     # frame to frame far more than real motion (measured: 6x the wrist acceleration).
     velocity_weight: float = 1.0
@@ -48,7 +59,7 @@ class GeneratorConfig:
     p_drop_style: float = 0.25
     # Seed frames already show the style (speed, posture): the more often they are given,
     # the more the model can read the style from them rather than from the prompt.
-    p_drop_seed: float = 0.1
+    p_drop_seed: float = 0.4
 
     def __post_init__(self) -> None:
         if self.window % self.paan_pool:
@@ -57,6 +68,8 @@ class GeneratorConfig:
             raise ValueError("d_model must be a multiple of heads")
         if not 0 < self.seed_frames < self.window:
             raise ValueError("seed_frames must lie inside the window")
+        if self.basis_dims and self.basis_dims != self.motion_dim:
+            raise ValueError("with a motion basis, motion_dim is its number of axes")
 
     def save(self, path: Path) -> None:
         path.write_text(json.dumps(asdict(self), indent=2) + "\n")

@@ -79,3 +79,60 @@ class Normalizer:
     def load(cls, path: Path) -> Normalizer:
         with np.load(path) as data:
             return cls(data["mean"].astype(np.float64), data["std"].astype(np.float64))
+
+
+@dataclass
+class MotionBasis:
+    """The normalised features as fewer coordinates for the denoiser, and back: principal axes of the training motion.
+
+    Why: a denoiser whose trunk is narrower than the features can only change its prediction in
+    as many directions as it has channels, so the noise in the rest passes through untouched
+    (measured for issue #5). The axes are found in rotation units (each 6D channel weighted by
+    its own spread, the root by ``ROOT_WEIGHT``), so that they keep the joints that turn most,
+    not every channel equally. ``encode`` centres, projects and scales; ``decode`` inverts it
+    up to the dropped axes.
+    """
+
+    center: Array  # (D,) in normalised units
+    encoder: Array  # (D, K)
+    decoder: Array  # (K, D)
+
+    ROOT_WEIGHT = 0.3  # the root's normalised channels weigh as much as a joint's widest 6D channel
+
+    @property
+    def dims(self) -> int:
+        return int(self.encoder.shape[1])
+
+    @classmethod
+    def fit(
+        cls, normalised: Array, normalizer: Normalizer, dims: int, whiten: bool = True, frame_weights: Array | None = None
+    ) -> MotionBasis:
+        """Principal axes of ``normalised`` (N, D); ``whiten`` gives every axis unit variance, else all one scale.
+
+        ``frame_weights`` (N,) lets a small source (the one speech take among many styled ones) count for more.
+        """
+        p = np.full(len(normalised), 1.0 / len(normalised)) if frame_weights is None else frame_weights / frame_weights.sum()
+        weight = normalizer.std.copy()
+        weight[:ROOT_DIMS] = cls.ROOT_WEIGHT
+        center = p @ normalised
+        u = (normalised - center) * weight
+        values, vectors = np.linalg.eigh((u * p[:, None]).T @ u)
+        order = np.argsort(values)[::-1][:dims]
+        values, vectors = np.maximum(values[order], 1e-12), vectors[:, order]
+        scale = np.sqrt(values) if whiten else np.full(dims, np.sqrt(values.mean()))
+        return cls(center, weight[:, None] * vectors / scale, scale[:, None] * vectors.T / weight)
+
+    def encode(self, z: Array) -> Array:
+        return (z - self.center) @ self.encoder
+
+    def decode(self, y: Array) -> Array:
+        return y @ self.decoder + self.center
+
+    def save(self, path: Path) -> None:
+        np.savez(path, center=self.center.astype(np.float32), encoder=self.encoder.astype(np.float32),
+                 decoder=self.decoder.astype(np.float32))
+
+    @classmethod
+    def load(cls, path: Path) -> MotionBasis:
+        with np.load(path) as data:
+            return cls(data["center"].astype(np.float64), data["encoder"].astype(np.float64), data["decoder"].astype(np.float64))

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from gesticulate.audio.features import FEATURE_DIM, normalize
 from gesticulate.diffusion.config import GeneratorConfig
-from gesticulate.diffusion.representation import Normalizer, features_to_motion, motion_to_features
+from gesticulate.diffusion.representation import MotionBasis, Normalizer, features_to_motion, motion_to_features
 from gesticulate.diffusion.scheduler import DDIMScheduler
 from gesticulate.motion.motion import Motion, resample
 from gesticulate.skeleton import canonical_skeleton
@@ -30,6 +30,8 @@ DEFAULT_DIR = Path(__file__).resolve().parents[3] / "models" / "generator"
 # (classifier-free guidance with scale 1 - gamma), which strengthens the style; the
 # automatic gamma of eq. 24 stays within [0, 1].
 GAMMA_MIN = -2.0
+# Frames over which the difference between a given frame and the sample there fades out beside it.
+RESIDUAL_FADE_FRAMES = 10
 Denoise = Callable[[dict[str, np.ndarray]], np.ndarray]
 Array = NDArray[np.float32]
 
@@ -75,12 +77,23 @@ class Generator:
     normalizer: Normalizer
     denoise: Denoise
     encoder: TextEncoder | None = None
+    basis: MotionBasis | None = None  # the denoiser's axes, where it works on fewer than the features
+
+    def __post_init__(self) -> None:
+        if (self.basis is None) != (self.cfg.basis_dims == 0):
+            raise ValueError("a generator configured with a motion basis needs one (basis.npz), and one without none")
 
     @classmethod
     def load(cls, model_dir: Path = DEFAULT_DIR, threads: int = 1, encoder: TextEncoder | None = None) -> Generator:
         cfg = GeneratorConfig.load(model_dir / "config.json")
         denoise = onnx_denoiser(model_dir / "denoiser.onnx", threads)
-        return cls(cfg, Normalizer.load(model_dir / "normalizer.npz"), denoise, encoder)
+        basis = MotionBasis.load(model_dir / "basis.npz") if cfg.basis_dims else None
+        return cls(cfg, Normalizer.load(model_dir / "normalizer.npz"), denoise, encoder, basis)
+
+    @property
+    def feature_dim(self) -> int:
+        """Channels of the normalised features every method here takes and returns."""
+        return int(self.normalizer.mean.shape[0])
 
     def _text_encoder(self) -> TextEncoder:
         if self.encoder is None:
@@ -98,8 +111,13 @@ class Generator:
     def sample_windows(
         self, known: Array, mask: NDArray[np.bool_], cond: Conditions, starts: list[int], steps: int, rng: np.random.Generator
     ) -> Array:
-        """(B, W, D): B windows of the same run sampled in one batch (window b starts at frame ``starts[b]``)."""
+        """(B, W, D): B windows of the same run sampled in one batch (window b starts at frame ``starts[b]``).
+
+        With a motion basis the denoiser runs on its axes; the known frames come back exactly as given.
+        """
         cfg = self.cfg
+        basis = self.basis
+        known_in = known if basis is None else basis.encode(known.astype(np.float64)).astype(np.float32)
         w, s = cfg.window, cfg.seed_frames
         n = len(starts)
         sched = DDIMScheduler(cfg.train_steps, cfg.schedule)
@@ -126,7 +144,7 @@ class Generator:
         style = np.zeros((copies * n, EMBED_DIM), np.float32)
         if cond.style is not None:
             style[:] = cond.style
-        seed = np.where(has_seed[:, None, None], known[:, :s], 0.0).astype(np.float32)
+        seed = np.where(has_seed[:, None, None], known_in[:, :s], 0.0).astype(np.float32)
         inputs = {
             "audio": np.tile(windows(cond.audio, FEATURE_DIM), (copies, 1, 1)),
             "text": np.tile(windows(cond.text, EMBED_DIM), (copies, 1, 1)),
@@ -141,10 +159,17 @@ class Generator:
             inputs["t"] = np.full((copies * n,), t, dtype=np.int64)
             pred = self.denoise(inputs).astype(np.float64)
             x0 = (1.0 - cond.gamma) * pred[:n] + cond.gamma * pred[n:] if guided else pred
-            x0 = np.where(m > 0.5, known, x0)
+            x0 = np.where(m > 0.5, known_in, x0)
             x = sched.step(x0, int(t), x)
-            x = sched.inpaint(x, known, m, sched.previous(int(t)), rng)
-        return x.astype(np.float32)
+            x = sched.inpaint(x, known_in, m, sched.previous(int(t)), rng)
+        x = smooth_in_time(x, cfg.smooth_frames)
+        out = x if basis is None else basis.decode(x)
+        # Given frames come back exactly. What the sample differs from them there (the smoothing's pull
+        # towards the generated side, what the basis cannot hold: a unit's fingers, an odd seed pose)
+        # fades out over the frames beside them instead of snapping at their edge.
+        residual = np.where(m > 0.5, known - out, 0.0)
+        out = out + carry_residual(residual, mask, RESIDUAL_FADE_FRAMES)
+        return np.where(m > 0.5, known, out).astype(np.float32)
 
     def sample_features(
         self, cond: Conditions, n_frames: int, seed_features: Array | None, steps: int, rng: np.random.Generator,
@@ -157,12 +182,13 @@ class Generator:
         """
         cfg = self.cfg
         w, s = cfg.window, cfg.seed_frames
-        out = np.zeros((0, cfg.motion_dim), np.float32) if seed_features is None else seed_features[-s:].astype(np.float32)
+        dim = self.feature_dim
+        out = np.zeros((0, dim), np.float32) if seed_features is None else seed_features[-s:].astype(np.float32)
         offset = len(out)  # out[offset + i] is frame i of the run
         n_windows = max(1, int(np.ceil(max(0, n_frames - w) / (w - s))) + 1)
         done = 0
         while len(out) - offset < n_frames:
-            win_known = np.zeros((w, cfg.motion_dim), np.float32)
+            win_known = np.zeros((w, dim), np.float32)
             win_mask = np.zeros(w, bool)
             n_seed = s if len(out) >= s else 0
             if n_seed:
@@ -226,6 +252,38 @@ class Generator:
         motion = features_to_motion(raw, canonical_skeleton(), 30.0, start_xz, meta)
         skip = len(feats) - n_frames
         return motion.slice(skip, len(feats)) if skip else motion
+
+
+def carry_residual(residual: NDArray, mask: NDArray[np.bool_], frames: int) -> NDArray:
+    """(B, T, D): each frame gets the residual of its nearest masked frame, fading linearly to 0 over ``frames``."""
+    out = np.zeros_like(residual)
+    n = residual.shape[1]
+    idx = np.arange(n)
+    for b in range(residual.shape[0]):
+        if not mask[b].any():
+            continue
+        left = np.maximum.accumulate(np.where(mask[b], idx, -n))
+        right = np.minimum.accumulate(np.where(mask[b], idx, 2 * n)[::-1])[::-1]
+        nearest = np.where(idx - left <= right - idx, left, right)
+        weight = np.clip(1.0 - np.abs(idx - nearest) / frames, 0.0, 1.0)
+        out[b] = residual[b, np.clip(nearest, 0, n - 1)] * weight[:, None]
+    return out
+
+
+def smooth_in_time(x: NDArray, sigma: float) -> NDArray:
+    """(B, T, D) low-passed along time by a Gaussian of ``sigma`` frames (edges held); ``sigma`` 0 returns ``x``.
+
+    Why: what the denoiser leaves of the noise at its last steps is nearly white in time, and
+    real motion has little above a few hertz, so a short kernel removes jitter and keeps the gesture.
+    """
+    if sigma <= 0:
+        return x
+    radius = int(np.ceil(3 * sigma))
+    taps = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma) ** 2)
+    taps /= taps.sum()
+    padded = np.concatenate([np.repeat(x[:, :1], radius, axis=1), x, np.repeat(x[:, -1:], radius, axis=1)], axis=1)
+    n = x.shape[1]
+    return sum(w * padded[:, k : k + n] for k, w in enumerate(taps))
 
 
 def pad_front(a: Array, n: int) -> Array:

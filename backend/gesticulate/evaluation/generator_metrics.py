@@ -268,7 +268,7 @@ def _shuffle_blocks(a: Array, block: int, rng: np.random.Generator) -> Array:
     return np.concatenate([blocks[i] for i in order])
 
 
-def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | None = None, seeds: int = 5,
+def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | None = None, seeds: int = 10,
                    eval_dir: Path = EVAL_DIR) -> dict:
     import librosa
 

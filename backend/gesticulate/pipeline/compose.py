@@ -25,6 +25,7 @@ from gesticulate.diffusion.representation import motion_to_features
 from gesticulate.diffusion.sampler import Conditions, Generator
 from gesticulate.library.store import GestureLibrary
 from gesticulate.motion.motion import resample
+from gesticulate.pipeline.pauses import settle_pauses
 from gesticulate.retrieval.inference import Placement
 
 Array = NDArray[np.float32]
@@ -153,14 +154,20 @@ def resample_seams(
 def compose(
     generator: Generator, cond: Conditions, n_frames: int, clips: list[Clip], seed: Array | None, steps: int,
     rng: np.random.Generator, config: ComposeConfig = ComposeConfig(),
-    on_generate: Progress | None = None, on_blend: Progress | None = None,
+    on_generate: Progress | None = None, on_blend: Progress | None = None, speaking: NDArray[np.bool_] | None = None,
+    fps: float = 30.0,
 ) -> Array:
-    """The whole timeline as normalised features: generation around the held units, then the seams."""
-    known, mask = known_frames(clips, n_frames, generator.cfg.motion_dim)
+    """The whole timeline as normalised features: generation around the held units, then the seams.
+
+    With ``speaking`` (per frame), the motion settles to rest away from speech (``pauses.settle_pauses``).
+    """
+    known, mask = known_frames(clips, n_frames, generator.feature_dim)
     feats = generate_timeline(generator, cond, known, mask, seed, steps, rng, on_generate)
     feats = crossfade_seams(feats, clips)
     if config.resample_seams and clips:
         feats = resample_seams(generator, cond, feats, clips, seed, config.resample_steps, rng)
+    if speaking is not None:
+        feats = settle_pauses(feats, speaking, mask, fps)
     if on_blend is not None:
         on_blend(1.0)
     return feats

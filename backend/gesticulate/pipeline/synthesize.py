@@ -26,7 +26,7 @@ from gesticulate.library.store import GestureLibrary, load_library
 from gesticulate.motion.motion import Motion, resample
 from gesticulate.paths import MODELS_DIR
 from gesticulate.pipeline.compose import ComposeConfig, compose, place_clips
-from gesticulate.pipeline.conditions import build_conditions
+from gesticulate.pipeline.conditions import build_conditions, speech_frames
 from gesticulate.retrieval.inference import Placement, Retriever
 from gesticulate.skeleton import canonical_skeleton
 from gesticulate.text.encoder import TextEncoder
@@ -166,7 +166,8 @@ class Synthesizer:
         def on_blend(f: float) -> None:
             _report(progress, "blend", f)
 
-        feats_out = compose(self.generator, cond, n_frames, clips, seed, steps, rng, self.compose_config, on_generate, on_blend)
+        feats_out = compose(self.generator, cond, n_frames, clips, seed, steps, rng, self.compose_config, on_generate, on_blend,
+                            speech_frames(words, n_frames, FPS), FPS)
         raw = self.generator.normalizer.decode(feats_out.astype(np.float64))
         start_xz = np.zeros(2) if req.seed_pose is None else resample(req.seed_pose, FPS).root_positions[-1, [0, 2]]
         meta = {

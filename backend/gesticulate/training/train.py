@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from gesticulate.diffusion.config import GeneratorConfig
-from gesticulate.diffusion.representation import Normalizer
+from gesticulate.diffusion.representation import MotionBasis, Normalizer
 from gesticulate.diffusion.scheduler import DDIMScheduler
 from gesticulate.training.data import Clip, load_bandai_clips, load_beat2_folder, load_beat_folder, mirrored, split_clip
 
@@ -35,7 +35,7 @@ class TrainConfig:
     lr: float = 5e-4
     warmup: int = 100
     ema: float = 0.999
-    p_speech: float = 0.35
+    p_speech: float = 0.5
     seed: int = 0
     threads: int = 0  # torch threads per process; 0 = torch's default
     out_dir: str = str(DEFAULT_OUT)
@@ -111,7 +111,18 @@ def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
     styled, speech = collect_clips(tc)
     all_motion = np.concatenate([c.motion for c in styled + speech])
     normalizer = Normalizer.fit(all_motion.astype(np.float64))
-    sampler = WindowSampler(styled, speech, cfg, normalizer, style_embedding_table(), tc.p_speech)
+    basis = None
+    if cfg.basis_dims:
+        n_styled = sum(c.frames for c in styled)
+        weights = None
+        if cfg.basis_speech_share > 0 and speech and styled:
+            share = cfg.basis_speech_share
+            weights = np.concatenate([np.full(n_styled, (1 - share) / n_styled),
+                                      np.full(len(all_motion) - n_styled, share / (len(all_motion) - n_styled))])
+        basis = MotionBasis.fit(normalizer.encode(all_motion.astype(np.float64)), normalizer, cfg.basis_dims, cfg.basis_whiten,
+                                weights)
+    del all_motion
+    sampler = WindowSampler(styled, speech, cfg, normalizer, style_embedding_table(), tc.p_speech, basis)
     sched = DDIMScheduler(cfg.train_steps, cfg.schedule)
     ab = torch.tensor(sched.alphas_cumprod, dtype=torch.float32, device=device)
 
@@ -176,7 +187,7 @@ def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
     result = TrainResult(step, seconds, world, float(np.mean(tail)), curve,
                          int(sum(c.frames for c in styled + speech)), int(sum(c.frames for c in speech)))
     if rank == 0:
-        save(ema, cfg, tc, normalizer, result)
+        save(ema, cfg, tc, normalizer, basis, result)
     if world > 1:
         dist.barrier()
         dist.destroy_process_group()
@@ -196,8 +207,10 @@ def repo_relative(tc: TrainConfig) -> dict:
     return doc
 
 
-def save(model: object, cfg: GeneratorConfig, tc: TrainConfig, normalizer: Normalizer, result: TrainResult) -> None:
-    """Checkpoint + config in the checkpoint folder; ONNX + config + normaliser in the model folder."""
+def save(
+    model: object, cfg: GeneratorConfig, tc: TrainConfig, normalizer: Normalizer, basis: MotionBasis | None, result: TrainResult
+) -> None:
+    """Checkpoint + config in the checkpoint folder; ONNX + config + normaliser (+ basis) in the model folder."""
     import torch
 
     from gesticulate.diffusion.export import export_denoiser
@@ -209,5 +222,9 @@ def save(model: object, cfg: GeneratorConfig, tc: TrainConfig, normalizer: Norma
     for folder in (ckpt_dir, out_dir):
         cfg.save(folder / "config.json")
         normalizer.save(folder / "normalizer.npz")
+        if basis is not None:
+            basis.save(folder / "basis.npz")
+        else:
+            (folder / "basis.npz").unlink(missing_ok=True)  # a basis left by an earlier run would be read with this model
         (folder / "train.json").write_text(json.dumps({"train": repo_relative(tc), "result": asdict(result)}, indent=2) + "\n")
     export_denoiser(model, cfg, out_dir / "denoiser.onnx")

@@ -9,14 +9,14 @@ from numpy.typing import NDArray
 
 from gesticulate.audio.features import FEATURE_DIM
 from gesticulate.diffusion.config import GeneratorConfig
-from gesticulate.diffusion.representation import Normalizer
+from gesticulate.diffusion.representation import MotionBasis, Normalizer
 from gesticulate.text.encoder import EMBED_DIM
 from gesticulate.training.data import Clip
 
 
 @dataclass
 class Batch:
-    x0: NDArray[np.float32]  # (B, W, D) normalised motion
+    x0: NDArray[np.float32]  # (B, W, D) normalised motion (on the basis axes, where there is one)
     audio: NDArray[np.float32]  # (B, W, 44)
     text: NDArray[np.float32]  # (B, W, 384)
     seed: NDArray[np.float32]  # (B, S, D)
@@ -48,10 +48,13 @@ class WindowSampler:
     normalizer: Normalizer
     style_embeddings: dict[str, NDArray[np.float32]]
     p_speech: float = 0.35
+    basis: MotionBasis | None = None  # windows on its axes (cfg.motion_dim of them), else normalised features
 
     def __post_init__(self) -> None:
         if not self.styled and not self.speech:
             raise ValueError("no training clips")
+        if (self.basis is None) != (self.cfg.basis_dims == 0):
+            raise ValueError("a config with a motion basis needs one, and one without none")
         lengths = np.array([max(c.frames, 1) for c in self.styled], dtype=np.float64)
         self._styled_p = lengths / lengths.sum() if len(lengths) else lengths
         speech_len = np.array([max(c.frames, 1) for c in self.speech], dtype=np.float64)
@@ -79,7 +82,8 @@ class WindowSampler:
             motion = clip.motion
             if clip.mirror_motion is not None and rng.random() < 0.5:
                 motion = clip.mirror_motion
-            x0[b] = self.normalizer.encode(_window(motion, start, w, pad_edge=True))
+            z = self.normalizer.encode(_window(motion, start, w, pad_edge=True))
+            x0[b] = z if self.basis is None else self.basis.encode(z)
             if clip.audio is not None:
                 audio[b] = _window(clip.audio, start, w, pad_edge=False)
                 keep[b, 0] = float(rng.random() >= cfg.p_drop_audio)
