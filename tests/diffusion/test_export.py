@@ -129,3 +129,20 @@ def test_generator_refuses_a_basis_config_without_its_basis(exported) -> None:
     cfg, _, folder, normalizer = exported
     with pytest.raises(ValueError, match="basis"):
         Generator(replace(cfg, motion_dim=12, basis_dims=12), normalizer, onnx_denoiser(folder / "denoiser.onnx"))
+
+
+def test_audio_guidance_changes_the_motion_only_where_speech_is_given(exported) -> None:
+    from dataclasses import replace
+
+    cfg, model, folder, normalizer = exported
+    audio = np.random.default_rng(4).standard_normal((60, 44)).astype(np.float32)
+    runs = {}
+    for w in (0.0, 1.5):
+        gen = Generator(replace(cfg, audio_guidance=w), normalizer, onnx_denoiser(folder / "denoiser.onnx"))
+        for name, a in (("speech", audio), ("none", None)):
+            runs[w, name] = gen.sample_features(Conditions(a, None, None, 0.0), 60, None, 3, np.random.default_rng(0))
+    assert np.abs(runs[1.5, "speech"] - runs[0.0, "speech"]).max() > 1e-3
+    np.testing.assert_array_equal(runs[1.5, "none"], runs[0.0, "none"])
+    torch_gen = Generator(replace(cfg, audio_guidance=1.5), normalizer, TorchDenoise(model))
+    with_torch = torch_gen.sample_features(Conditions(audio, None, None, 0.0), 60, None, 3, np.random.default_rng(0))
+    np.testing.assert_allclose(with_torch, runs[1.5, "speech"], atol=1e-3)

@@ -42,6 +42,9 @@ class GeneratorConfig:
     # Gaussian low-pass along time of each sampled window, in frames (0: none); a sampling
     # setting, changeable without retraining (sampler.smooth_in_time).
     smooth_frames: float = 2.0
+    # Classifier-free guidance on the speech: x0 + w (x0 - x0 without audio); 0 = off. A sampling
+    # setting too: it strengthens what the speech changes in the motion.
+    audio_guidance: float = 0.0
     huber_delta: float = 0.3
     # x0 = c_skip(t) x_t + c_out(t) F (Karras et al.'s preconditioning, this sigma_data; 0 = a
     # plain x0 output). The plain output learned to ignore x_t and drew a near-still mean pose

@@ -133,12 +133,16 @@ class Generator:
 
         styled = cond.style is not None and cond.gamma < 1.0
         guided = cond.style is not None and cond.gamma != 0.0 and cond.gamma < 1.0
-        # Guided sampling runs every window twice: styled rows first, then the same windows unstyled.
-        copies = 2 if guided else 1
+        audio_guided = cfg.audio_guidance > 0 and cond.audio is not None
+        # Guided sampling runs every window again per guidance: styled rows first, then the same
+        # windows unstyled (style guidance), then styled without the speech (audio guidance).
+        copies = 1 + int(guided) + int(audio_guided)
         keep = np.zeros((copies, n, 4), np.float32)
         keep[..., 0] = cond.audio is not None
         keep[..., 1] = cond.text is not None
         keep[0, :, 2] = styled
+        if audio_guided:
+            keep[-1, :, 0], keep[-1, :, 2] = 0.0, styled
         has_seed = mask[:, :s].all(axis=1)
         keep[..., 3] = has_seed
         style = np.zeros((copies * n, EMBED_DIM), np.float32)
@@ -158,7 +162,9 @@ class Generator:
             inputs["x_t"] = np.tile(x.astype(np.float32), (copies, 1, 1))
             inputs["t"] = np.full((copies * n,), t, dtype=np.int64)
             pred = self.denoise(inputs).astype(np.float64)
-            x0 = (1.0 - cond.gamma) * pred[:n] + cond.gamma * pred[n:] if guided else pred
+            x0 = (1.0 - cond.gamma) * pred[:n] + cond.gamma * pred[n : 2 * n] if guided else pred[:n]
+            if audio_guided:
+                x0 = x0 + cfg.audio_guidance * (pred[:n] - pred[-n:])
             x0 = np.where(m > 0.5, known_in, x0)
             x = sched.step(x0, int(t), x)
             x = sched.inpaint(x, known_in, m, sched.previous(int(t)), rng)
