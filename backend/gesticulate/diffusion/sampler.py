@@ -263,17 +263,23 @@ class Generator:
 def carry_residual(residual: NDArray, mask: NDArray[np.bool_], frames: int) -> NDArray:
     """(B, T, D): each frame gets the residual of its nearest masked frame, fading linearly to 0 over ``frames``."""
     out = np.zeros_like(residual)
-    n = residual.shape[1]
-    idx = np.arange(n)
+    idx = np.arange(residual.shape[1])
     for b in range(residual.shape[0]):
         if not mask[b].any():
             continue
-        left = np.maximum.accumulate(np.where(mask[b], idx, -n))
-        right = np.minimum.accumulate(np.where(mask[b], idx, 2 * n)[::-1])[::-1]
-        nearest = np.where(idx - left <= right - idx, left, right)
+        nearest = nearest_marked(mask[b])
         weight = np.clip(1.0 - np.abs(idx - nearest) / frames, 0.0, 1.0)
-        out[b] = residual[b, np.clip(nearest, 0, n - 1)] * weight[:, None]
+        out[b] = residual[b, nearest] * weight[:, None]
     return out
+
+
+def nearest_marked(mask: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """(T,): for every frame the index of the nearest frame where ``mask`` is set (at least one must be)."""
+    n = len(mask)
+    idx = np.arange(n)
+    left = np.maximum.accumulate(np.where(mask, idx, -10 * n))
+    right = np.minimum.accumulate(np.where(mask, idx, 10 * n)[::-1])[::-1]
+    return np.where(idx - left <= right - idx, left, right)
 
 
 def smooth_in_time(x: NDArray, sigma: float) -> NDArray:

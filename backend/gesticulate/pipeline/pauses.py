@@ -12,19 +12,17 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from gesticulate.diffusion.sampler import nearest_marked
+
 SETTLE_S = 0.6  # from a word's edge (already padded by conditions.SPEECH_PAD_S) to full rest
 SLOW_S = 1.0  # width of the moving average that keeps the slow drift (applied twice)
 
 
 def rest_weights(speaking: NDArray[np.bool_], fps: float, settle_s: float = SETTLE_S) -> NDArray[np.float64]:
     """0 on speaking frames, rising linearly with the distance to the nearest one, 1 from ``settle_s`` on."""
-    n = len(speaking)
     if not speaking.any():
-        return np.ones(n)
-    idx = np.arange(n)
-    left = np.maximum.accumulate(np.where(speaking, idx, -10 * n))
-    right = np.minimum.accumulate(np.where(speaking, idx, 10 * n)[::-1])[::-1]
-    distance = np.minimum(idx - left, right - idx) / fps
+        return np.ones(len(speaking))
+    distance = np.abs(np.arange(len(speaking)) - nearest_marked(speaking)) / fps
     return np.clip(distance / settle_s, 0.0, 1.0)
 
 
