@@ -120,6 +120,8 @@ def _cmd_train_generator(args: argparse.Namespace) -> int:
                      minutes=args.minutes, max_steps=args.steps, batch=args.batch, seed=args.seed, threads=args.threads)
     if args.p_speech is not None:
         tc = replace(tc, p_speech=args.p_speech)
+    if args.p_paired is not None:
+        tc = replace(tc, p_paired=args.p_paired)
     if args.out:
         tc = replace(tc, out_dir=args.out)
     if args.checkpoint_dir:
@@ -134,7 +136,8 @@ def _cmd_train_generator(args: argparse.Namespace) -> int:
 def _cmd_eval_generator(args: argparse.Namespace) -> int:
     from gesticulate.evaluation.generator_metrics import format_report, run_evaluation
 
-    report = run_evaluation(Path(args.data_root), Path(args.model) if args.model else None, steps=args.steps, seeds=args.seeds)
+    report = run_evaluation(Path(args.data_root), Path(args.model) if args.model else None, steps=args.steps, seeds=args.seeds,
+                            speech_seeds=args.speech_seeds)
     print(format_report(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
@@ -244,6 +247,9 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--seed", type=int, default=0)
     gen.add_argument("--threads", type=int, default=0, help="torch threads per process (0: default)")
     gen.add_argument("--p-speech", type=float, help="share of training windows drawn from takes with speech (default: 0.5)")
+    gen.add_argument("--p-paired", type=float,
+                     help="share of the speechless windows given speech (espeak-ng and the takes' own), "
+                          "the motion time-warped to it (default: 0, off)")
     gen.add_argument("--out", help="model folder for the ONNX export (default: models/generator)")
     gen.add_argument("--checkpoint-dir", help="torch checkpoint folder (default: build/generator)")
     gen.add_argument("--config", help="GeneratorConfig JSON (model size, window, dropout; default: the shipped sizes)")
@@ -269,7 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--data-root", default=str(default_data_root()))
     ev.add_argument("--model", help="generator folder (default: models/generator)")
     ev.add_argument("--steps", type=int, default=None, help="DDIM steps (default: the model's)")
-    ev.add_argument("--seeds", type=int, default=10, help="samples per condition and prompt (default: %(default)s)")
+    ev.add_argument("--seeds", type=int, default=10, help="samples per style prompt (default: %(default)s)")
+    ev.add_argument("--speech-seeds", type=int, default=60,
+                    help="samples per condition on the held-out speech (default: %(default)s)")
     ev.add_argument("--json", help="also write the figures to this JSON file")
     ev.set_defaults(func=_cmd_eval_generator)
     evr = eval_cmd.add_parser("retrieval", help="the paper's retrieval tables (1 and 5) on the held-out split")

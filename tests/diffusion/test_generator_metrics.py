@@ -6,6 +6,7 @@ from gesticulate.evaluation.generator_metrics import (
     beat_align,
     diversity,
     energy_speed_correlation,
+    format_report,
     frechet_distance,
     motion_beats,
     windows_of,
@@ -79,3 +80,15 @@ def test_wrist_acceleration_of_a_parabola_and_of_jitter() -> None:
     jitter = pos.copy()
     jitter[::2, list(WRISTS), 1] += 0.5  # 0.5 cm alternating every frame
     assert wrist_acceleration(jitter, fps) > 100 * wrist_acceleration(pos, fps)
+
+
+def test_report_prints_each_condition_with_its_standard_error() -> None:
+    row = {"FGD_vs_train_speech": 1.0, "diversity": 2.0, "beat_align": 0.9231, "beat_align_se": 0.0015,
+           "energy_speed_corr": 0.135, "energy_speed_corr_se": 0.012, "wrist_speed_cm_s": 40.0, "wrist_accel_cm_s2": 300.0}
+    style = {"real_holdout_top1": 0.9, "generated_top1_mean_gamma0": 0.7, "generated_top1_mean_gamma-2": 0.9,
+             "per_prompt": {"active": {"top1_gamma0": 0.7, "top1_gamma-2": 0.9}}}
+    report = {"held_out_frames": 381, "seeds": 10, "speech_seeds": 60, "speech": {"model": row},
+              "style_classifier": style, "style_wrists": {"excited": {"wrist_speed_cm_s": 41.0, "wrist_amplitude_cm": 12.0}}}
+    text = format_report(report)
+    assert "60 samples per condition" in text and "10 samples per prompt" in text
+    assert "0.923 +- 0.002" in text and "0.135 +- 0.012" in text

@@ -262,6 +262,10 @@ def _positions(features: Array) -> Array:
     return features_to_motion(features, canonical_skeleton()).positions()
 
 
+def _standard_error(x: Array) -> float:
+    return float(x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else 0.0
+
+
 def _shuffle_blocks(a: Array, block: int, rng: np.random.Generator) -> Array:
     blocks = [a[i : i + block] for i in range(0, len(a), block)]
     order = rng.permutation(len(blocks))
@@ -269,7 +273,7 @@ def _shuffle_blocks(a: Array, block: int, rng: np.random.Generator) -> Array:
 
 
 def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | None = None, seeds: int = 10,
-                   eval_dir: Path = EVAL_DIR) -> dict:
+                   eval_dir: Path = EVAL_DIR, speech_seeds: int = 60) -> dict:
     import librosa
 
     from gesticulate.diffusion.sampler import DEFAULT_DIR, Conditions, Generator
@@ -284,7 +288,7 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
     train_part, held = split_clip(speech[0])
     styled_train = load_bandai_clips(data_root, "train")
     styled_held = load_bandai_clips(data_root, "holdout")
-    report: dict = {"held_out_frames": held.frames, "seeds": seeds}
+    report: dict = {"held_out_frames": held.frames, "seeds": seeds, "speech_seeds": speech_seeds}
 
     if not (eval_dir / "eval_nets.pt").is_file():
         report["eval_nets"] = build_eval_nets(data_root, gen.normalizer, eval_dir)
@@ -309,13 +313,16 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
 
     pool = [c.motion.astype(np.float64) for c in styled_train] + [train_part.motion.astype(np.float64)]
     pool = [m for m in pool if len(m) >= n] or pool
+    # Speech metrics get more samples than the rest: one sample's energy-speed correlation over
+    # these 12.7 s spreads by about 0.15, so 10 samples could not tell the conditions apart.
     conditions: dict[str, list[Array]] = {
         "ground_truth": [held.motion.astype(np.float64)],
-        "model": [sample(held.audio, s) for s in range(seeds)],
-        "model_shuffled_audio": [sample(_shuffle_blocks(held.audio, 30, rng), s) for s in range(seeds)],
+        "model": [sample(held.audio, s) for s in range(speech_seeds)],
+        "model_shuffled_audio": [sample(_shuffle_blocks(held.audio, 30, rng), s) for s in range(speech_seeds)],
+        "model_without_audio": [sample(None, s) for s in range(speech_seeds)],
         "random_real_clips": [],
     }
-    for _ in range(seeds):
+    for _ in range(speech_seeds):
         m = pool[int(rng.integers(len(pool)))]
         start = int(rng.integers(0, max(len(m) - n, 0) + 1))
         clip = m[start : start + n]
@@ -325,11 +332,15 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
     for name, runs in conditions.items():
         positions = [_positions(f) for f in runs]
         emb = nets.embed(runs)
+        ba = np.array([beat_align(motion_beats(p), onsets) for p in positions])
+        es = np.array([energy_speed_correlation(log_energy, p) for p in positions])
         speech_rows[name] = {
             "FGD_vs_train_speech": frechet_distance(emb, reference),
             "diversity": diversity(np.concatenate([emb, emb]) if len(emb) < 4 else emb),
-            "beat_align": float(np.mean([beat_align(motion_beats(p), onsets) for p in positions])),
-            "energy_speed_corr": float(np.mean([energy_speed_correlation(log_energy, p) for p in positions])),
+            "beat_align": float(ba.mean()),
+            "beat_align_se": _standard_error(ba),
+            "energy_speed_corr": float(es.mean()),
+            "energy_speed_corr_se": _standard_error(es),
             "wrist_speed_cm_s": float(np.mean([wrist_stats(p)[0] for p in positions])),
             "wrist_accel_cm_s2": float(np.mean([wrist_acceleration(p) for p in positions])),
         }
@@ -373,12 +384,15 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
 
 
 def format_report(report: dict) -> str:
-    lines = [f"held-out speech: {report['held_out_frames']} frames, {report['seeds']} samples per condition"]
-    lines.append(f"{'condition':24s} {'FGD':>8s} {'Div':>7s} {'BeatAlign':>9s} {'E-S corr':>9s} {'wrist cm/s':>10s} "
+    lines = [f"held-out speech: {report['held_out_frames']} frames, {report['speech_seeds']} samples per condition "
+             f"(+- one standard error); style: {report['seeds']} samples per prompt"]
+    lines.append(f"{'condition':24s} {'FGD':>8s} {'Div':>7s} {'BeatAlign':>15s} {'E-S corr':>15s} {'wrist cm/s':>10s} "
                  f"{'cm/s2':>6s}")
     for name, r in report["speech"].items():
-        lines.append(f"{name:24s} {r['FGD_vs_train_speech']:8.2f} {r['diversity']:7.2f} {r['beat_align']:9.3f} "
-                     f"{r['energy_speed_corr']:9.3f} {r['wrist_speed_cm_s']:10.1f} {r['wrist_accel_cm_s2']:6.0f}")
+        ba = f"{r['beat_align']:.3f} +- {r['beat_align_se']:.3f}"
+        es = f"{r['energy_speed_corr']:.3f} +- {r['energy_speed_corr_se']:.3f}"
+        lines.append(f"{name:24s} {r['FGD_vs_train_speech']:8.2f} {r['diversity']:7.2f} {ba:>15s} {es:>15s} "
+                     f"{r['wrist_speed_cm_s']:10.1f} {r['wrist_accel_cm_s2']:6.0f}")
     sc = report["style_classifier"]
     gen_top = ", ".join(f"gamma {g:g}: {sc[f'generated_top1_mean_gamma{g:g}']:.2f}" for g in STYLE_GAMMAS)
     lines.append(f"style classifier: real held-out top-1 {sc['real_holdout_top1']:.2f}; generated top-1 {gen_top}")

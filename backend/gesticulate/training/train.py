@@ -19,6 +19,7 @@ from gesticulate.diffusion.config import GeneratorConfig
 from gesticulate.diffusion.representation import MotionBasis, Normalizer
 from gesticulate.diffusion.scheduler import DDIMScheduler
 from gesticulate.training.data import Clip, load_bandai_clips, load_beat2_folder, load_beat_folder, mirrored, split_clip
+from gesticulate.training.pairing import PairedSpeech
 
 REPO = Path(__file__).resolve().parents[3]
 DEFAULT_OUT = REPO / "models" / "generator"
@@ -36,6 +37,11 @@ class TrainConfig:
     warmup: int = 100
     ema: float = 0.999
     p_speech: float = 0.5
+    # Share of the styled windows given speech, the motion time-warped to it (training/pairing.py);
+    # off by default: the runs with it did not make the audio matter more (models/generator/README.md).
+    p_paired: float = 0.0
+    paired_utterances: int = 120  # espeak-ng utterances made for it
+    paired_recorded_share: float = 0.5  # of those windows, the share with the recorded speech of the takes trained on
     seed: int = 0
     threads: int = 0  # torch threads per process; 0 = torch's default
     out_dir: str = str(DEFAULT_OUT)
@@ -122,7 +128,18 @@ def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
         basis = MotionBasis.fit(normalizer.encode(all_motion.astype(np.float64)), normalizer, cfg.basis_dims, cfg.basis_whiten,
                                 weights)
     del all_motion
-    sampler = WindowSampler(styled, speech, cfg, normalizer, style_embedding_table(), tc.p_speech, basis)
+    paired: list[PairedSpeech] = []
+    if tc.p_paired > 0 and styled:
+        from gesticulate.library.speech import espeak_available
+        from gesticulate.training.pairing import PairingConfig, library_sentences, recorded_pool, synthetic_pool
+
+        if not espeak_available():
+            raise FileNotFoundError("speech for the speechless motion needs espeak-ng (apt install espeak-ng, "
+                                    "or train with --p-paired 0)")
+        pairing = PairingConfig(utterances=tc.paired_utterances, seed=tc.seed)
+        paired = synthetic_pool(library_sentences(), pairing) + recorded_pool(speech, pairing)
+    sampler = WindowSampler(styled, speech, cfg, normalizer, style_embedding_table(), tc.p_speech, basis, paired, tc.p_paired,
+                            tc.paired_recorded_share)
     sched = DDIMScheduler(cfg.train_steps, cfg.schedule)
     ab = torch.tensor(sched.alphas_cumprod, dtype=torch.float32, device=device)
 

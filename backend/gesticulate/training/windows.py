@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -12,6 +12,7 @@ from gesticulate.diffusion.config import GeneratorConfig
 from gesticulate.diffusion.representation import MotionBasis, Normalizer
 from gesticulate.text.encoder import EMBED_DIM
 from gesticulate.training.data import Clip
+from gesticulate.training.pairing import PairedSpeech, pick_weights, warp_motion
 
 
 @dataclass
@@ -39,7 +40,9 @@ class WindowSampler:
 
     ``style_embeddings`` maps a style label to the embeddings of its paraphrases; one is
     drawn per window. Speech clips (no style label) are shown as "normal" half of the time
-    so that speech and a style prompt are seen together.
+    so that speech and a style prompt are seen together. A fraction ``p_paired`` of the
+    styled windows is paired with speech from ``paired`` (``training/pairing.py``: recorded
+    and espeak-ng speech): the motion time-warped to the speech's clock, no text.
     """
 
     styled: list[Clip]
@@ -49,6 +52,9 @@ class WindowSampler:
     style_embeddings: dict[str, NDArray[np.float32]]
     p_speech: float = 0.35
     basis: MotionBasis | None = None  # windows on its axes (cfg.motion_dim of them), else normalised features
+    paired: list[PairedSpeech] = field(default_factory=list)
+    p_paired: float = 0.0
+    paired_recorded_share: float = 0.5  # of the paired windows, drawn from recorded speech (where the pool has any)
 
     def __post_init__(self) -> None:
         if not self.styled and not self.speech:
@@ -59,6 +65,7 @@ class WindowSampler:
         self._styled_p = lengths / lengths.sum() if len(lengths) else lengths
         speech_len = np.array([max(c.frames, 1) for c in self.speech], dtype=np.float64)
         self._speech_p = speech_len / speech_len.sum() if len(speech_len) else speech_len
+        self._paired_p = pick_weights(self.paired, self.paired_recorded_share) if self.paired else np.zeros(0)
 
     def _pick(self, rng: np.random.Generator) -> tuple[Clip, bool]:
         use_speech = bool(self.speech) and (not self.styled or rng.random() < self.p_speech)
@@ -78,18 +85,28 @@ class WindowSampler:
         keep = np.zeros((batch, 4), np.float32)
         for b in range(batch):
             clip, is_speech = self._pick(rng)
-            start = int(rng.integers(0, max(clip.frames - w, 0) + 1))
             motion = clip.motion
             if clip.mirror_motion is not None and rng.random() < 0.5:
                 motion = clip.mirror_motion
-            z = self.normalizer.encode(_window(motion, start, w, pad_edge=True))
-            x0[b] = z if self.basis is None else self.basis.encode(z)
-            if clip.audio is not None:
-                audio[b] = _window(clip.audio, start, w, pad_edge=False)
+            if not is_speech and self.paired and rng.random() < self.p_paired:
+                speech = self.paired[rng.choice(len(self.paired), p=self._paired_p)]
+                a0 = int(rng.integers(0, max(speech.frames - w, 0) + 1))
+                clock = _window(speech.clock, a0, w, pad_edge=True)
+                m0 = float(rng.uniform(0.0, max(clip.frames - 1 - clock.sum(), 0.0)))
+                window = warp_motion(motion, clock, m0)
+                audio[b] = _window(speech.audio, a0, w, pad_edge=False)
                 keep[b, 0] = float(rng.random() >= cfg.p_drop_audio)
-            if clip.text is not None:
-                text[b] = _window(clip.text, start, w, pad_edge=False)
-                keep[b, 1] = float(rng.random() >= cfg.p_drop_text)
+            else:
+                start = int(rng.integers(0, max(clip.frames - w, 0) + 1))
+                window = _window(motion, start, w, pad_edge=True)
+                if clip.audio is not None:
+                    audio[b] = _window(clip.audio, start, w, pad_edge=False)
+                    keep[b, 0] = float(rng.random() >= cfg.p_drop_audio)
+                if clip.text is not None:
+                    text[b] = _window(clip.text, start, w, pad_edge=False)
+                    keep[b, 1] = float(rng.random() >= cfg.p_drop_text)
+            z = self.normalizer.encode(window)
+            x0[b] = z if self.basis is None else self.basis.encode(z)
             label = clip.style if clip.style is not None else ("normal" if is_speech and rng.random() < 0.5 else None)
             if label is not None and label in self.style_embeddings:
                 table = self.style_embeddings[label]
