@@ -75,7 +75,7 @@ def speech_clip(name: str, motion: Motion, wave: NDArray, sr: int, words: list[W
     return clip
 
 
-def _read_wave(path: Path) -> tuple[NDArray, int]:
+def read_wave(path: Path) -> tuple[NDArray, int]:
     import soundfile as sf
 
     wave, sr = sf.read(str(path), dtype="float32", always_2d=True)
@@ -114,7 +114,7 @@ def load_beat2_folder(root: Path, encoder: TextEncoder | None) -> list[Clip]:
     for npz in sorted(root.rglob("*.npz")):
         if npz.stem not in wavs:
             continue
-        wave, sr = _read_wave(wavs[npz.stem])
+        wave, sr = read_wave(wavs[npz.stem])
         words = read_textgrid(grids[npz.stem]) if npz.stem in grids else []
         clips.append(speech_clip(f"beat2-{npz.stem}", import_smplx_npz(npz), wave, sr, words, encoder))
     return clips
@@ -130,7 +130,7 @@ def load_beat_folder(root: Path, encoder: TextEncoder | None) -> list[Clip]:
         if not wav.is_file():
             continue
         grid = bvh.with_suffix(".TextGrid")
-        wave, sr = _read_wave(wav)
+        wave, sr = read_wave(wav)
         words = read_textgrid(grid) if grid.is_file() else []
         clips.append(speech_clip(f"beat-{bvh.parent.name}-{bvh.stem}", import_motion(bvh), wave, sr, words, encoder))
     return clips

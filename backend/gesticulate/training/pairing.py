@@ -15,7 +15,6 @@ text.
 from __future__ import annotations
 
 import tempfile
-import wave
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,9 +22,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesticulate.audio.features import N_MELS, SAMPLE_RATE, audio_features, normalize
-from gesticulate.training.data import Clip
+from gesticulate.diffusion.sampler import smooth_in_time
+from gesticulate.training.data import FPS, Clip, read_wave
 
-FPS = 30.0
 ENERGY, ONSET = N_MELS + 2, N_MELS + 3  # channels of the speech features
 ROOT_STEPS = 2  # motion features start with the root's per-frame x and z steps (motion_to_features)
 
@@ -58,12 +57,6 @@ class PairedSpeech:
         return cls(normalize(features), motion_clock(features, cfg), recorded)
 
 
-def _gauss(x: NDArray, sigma: float) -> NDArray:
-    radius = int(3 * sigma) + 1
-    k = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma) ** 2)
-    return np.convolve(np.pad(x, radius, mode="edge"), k / k.sum(), mode="valid")
-
-
 def onset_frames(features: NDArray) -> NDArray[np.int64]:
     """Frames of speech onsets: peaks of the onset-strength channel (librosa's peak picking at the frame rate)."""
     import librosa
@@ -75,7 +68,7 @@ def onset_frames(features: NDArray) -> NDArray[np.int64]:
 def motion_clock(features: NDArray, cfg: PairingConfig) -> NDArray[np.float64]:
     """Motion frames per speech frame: from ``cfg.silent_rate`` in silence up to 1 at loud speech, dips at onsets, mean 1."""
     onsets = onset_frames(features)
-    e = _gauss(np.asarray(features[:, ENERGY], dtype=np.float64), 2.0)
+    e = smooth_in_time(np.asarray(features[None, :, ENERGY, None], dtype=np.float64), 2.0)[0, :, 0]
     lo, hi = np.percentile(e, 10), np.percentile(e, 90)
     loud = np.clip((e - lo) / max(hi - lo, 1e-6), 0.0, 1.0)
     rate = cfg.silent_rate + (1.0 - cfg.silent_rate) * loud
@@ -102,19 +95,6 @@ def warp_motion(motion: NDArray, clock: NDArray, start: float) -> NDArray[np.flo
     return out.astype(np.float32)
 
 
-def _read(path: Path) -> NDArray[np.float32]:
-    with wave.open(str(path), "rb") as w:
-        if w.getframerate() != 22050 and w.getframerate() != SAMPLE_RATE:
-            raise ValueError(f"unexpected espeak-ng sample rate {w.getframerate()}")
-        pcm = np.frombuffer(w.readframes(w.getnframes()), dtype=np.int16).astype(np.float32) / 32768.0
-        sr = w.getframerate()
-    if sr != SAMPLE_RATE:
-        import librosa
-
-        pcm = librosa.resample(pcm, orig_sr=sr, target_sr=SAMPLE_RATE)
-    return pcm
-
-
 def synthesise_utterance(sentences: list[str], rng: np.random.Generator, cfg: PairingConfig, workdir: Path) -> NDArray:
     """16 kHz speech of ``sentences`` in one random voice and rate, with random pauses between them."""
     from gesticulate.library.speech import VOICES, synthesise
@@ -125,7 +105,7 @@ def synthesise_utterance(sentences: list[str], rng: np.random.Generator, cfg: Pa
     for k, text in enumerate(sentences):
         path = workdir / f"s{k}.wav"
         synthesise(text, voice, rate, 0, path)
-        parts.append(_read(path))
+        parts.append(read_wave(path)[0])
         parts.append(np.zeros(int(rng.uniform(*cfg.pause_s) * SAMPLE_RATE), np.float32))
     y = np.concatenate(parts)
     # A faint noise floor, as any microphone has: digital silence would give log energies no recording shows.
