@@ -1,9 +1,10 @@
 /** Kiosk mode's screen: the one big button over the stage, its phases, the idle reset. */
 import { el } from "./dom";
 import { IdleTimer, KIOSK_LABELS, type KioskOptions, type KioskPhase } from "./kiosk";
+import { playingTake } from "./playing";
 import { STAGE_LABELS } from "./progress";
 import { spanAt, takeSpans, type Span } from "./timeline";
-import type { TakesPanel } from "./takesPanel";
+import type { SpeakPanel } from "./speakPanel";
 import type { Viewer } from "./viewer";
 
 export class KioskMode {
@@ -25,7 +26,7 @@ export class KioskMode {
 
   constructor(
     private readonly viewer: Viewer,
-    private readonly takes: TakesPanel,
+    private readonly takes: SpeakPanel,
     opts: KioskOptions,
   ) {
     this.idle = new IdleTimer(opts.idleSeconds * 1000);
@@ -81,7 +82,7 @@ export class KioskMode {
     this.set("recording");
     // Resolves once the recording was submitted and the take shown (or it failed).
     await this.takes.toggleRecording();
-    if (this.takes.current && this.viewer.currentId === `take:${this.takes.current.id}`) this.set("playing");
+    if (this.takes.current && playingTake(this.viewer.playing) === this.takes.current.id) this.set("playing");
     else this.set("ready");
   }
 

@@ -4,10 +4,9 @@ import { el, errorText, markCurrent, type ShowMessage } from "./dom";
 import { filterUnits, groupByType, type LibraryUnit } from "./library";
 import { enableRowKeys, renderUnitCard, renderUnitList } from "./libraryView";
 import { parseMotion } from "./motionJson";
+import { playingUnit, unitPlaying } from "./playing";
 import { canonicalSkeleton } from "./skeleton";
 import type { Viewer } from "./viewer";
-
-export const unitKey = (id: string): string => `library:${id}`;
 
 export class LibraryPanel {
   private units: LibraryUnit[] = [];
@@ -53,8 +52,7 @@ export class LibraryPanel {
   }
 
   activeUnitId(): string | null {
-    const id = this.viewer.currentId;
-    return id?.startsWith("library:") ? id.slice("library:".length) : null;
+    return playingUnit(this.viewer.playing);
   }
 
   /** Fetch the unit list once (on first use of the library view). */
@@ -115,7 +113,7 @@ export class LibraryPanel {
       if (!current()) return;
       renderUnitCard(this.ui.card, unit);
       this.ui.card.closest(".stage")?.classList.add("has-card");
-      this.viewer.load(motion, unitKey(unit.id), `library / ${unit.id}`, { framing: "gesture" });
+      this.viewer.load(motion, unitPlaying(unit.id), `library / ${unit.id}`, { framing: "gesture" });
       history.replaceState(null, "", `#library=${encodeURIComponent(unit.id)}`);
     } catch (e) {
       if (!current()) return;

@@ -5,10 +5,12 @@ import { loadAvatar } from "./avatar";
 import { el, errorText, messenger } from "./dom";
 import { kioskOptions } from "./kiosk";
 import { KioskMode } from "./kioskMode";
-import { LibraryPanel, unitKey } from "./libraryPanel";
+import { LibraryPanel } from "./libraryPanel";
 import { SamplesPanel } from "./samplesPanel";
 import { canonicalSkeleton } from "./skeleton";
-import { takeKey, TakesPanel } from "./takesPanel";
+import { playingLabel, playingSample, playingTake, playingUnit, samePlaying, type Playing } from "./playing";
+import { SpeakPanel } from "./speakPanel";
+import { TakesView } from "./takesView";
 import { installTestHook } from "./testHook";
 import { Timeline } from "./timeline";
 import { classifyFile, enableWindowDrop } from "./upload";
@@ -32,21 +34,27 @@ const nextToken = () => {
 const kiosk = kioskOptions(location.search);
 const samples = new SamplesPanel(viewer, showMessage, nextToken);
 const library = new LibraryPanel(viewer, showMessage, nextToken);
-const takes = new TakesPanel(viewer, timeline, showMessage, nextToken, kiosk.enabled ? kiosk.maxRecordSeconds : 60);
-const kioskMode = kiosk.enabled ? new KioskMode(viewer, takes, kiosk) : null;
+const speak = new SpeakPanel(viewer, timeline, showMessage, nextToken, kiosk.enabled ? kiosk.maxRecordSeconds : 60);
+const takeList = new TakesView(showMessage, () => speak.current?.id ?? null);
+speak.onTakeChanged = (take) => takeList.merge(take);
+takeList.onOpen = (id) => void speak.open(id);
+takeList.onDeleted = (id) => {
+  if (speak.current?.id === id) speak.clear();
+};
+const kioskMode = kiosk.enabled ? new KioskMode(viewer, speak, kiosk) : null;
 
-let shownId: string | null = null;
+let shown: Playing | null = null;
 viewer.onFrame = (time, playing) => {
   timeline.update(time, playing);
   kioskMode?.frame(time);
-  if (viewer.currentId === shownId) return;
+  if (samePlaying(viewer.playing, shown)) return;
   // Something else plays now: mark it in the lists, and drop what belonged to the last one.
-  shownId = viewer.currentId;
-  if (!shownId?.startsWith("library:")) library.hideCard();
-  if (!shownId?.startsWith("take:") && takes.current) takes.clear();
+  shown = viewer.playing;
+  if (shown?.kind !== "library") library.hideCard();
+  if (shown?.kind !== "take" && speak.current) speak.clear();
   samples.markActive();
   library.markActive();
-  takes.renderList();
+  takeList.render();
 };
 
 // ---- views --------------------------------------------------------------------------
@@ -61,16 +69,16 @@ function showView(view: View, updateUrl = true): void {
   }
   document.body.dataset.view = view;
   if (view === "library") void library.loadList();
-  if (view === "takes") void takes.refresh();
+  if (view === "takes") void takeList.refresh();
   if (!updateUrl) return;
-  const id = viewer.currentId;
+  const sample = playingSample(viewer.playing);
   const unit = library.activeUnitId();
   const hash =
     view === "library"
       ? unit ? `#library=${encodeURIComponent(unit)}` : "#library"
       : view === "samples"
-        ? id && !id.includes(":") ? `#sample=${encodeURIComponent(id)}` : "#samples"
-        : takes.current ? `#take=${encodeURIComponent(takes.current.id)}` : view === "takes" ? "#takes" : "";
+        ? sample ? `#sample=${encodeURIComponent(sample)}` : "#samples"
+        : speak.current ? `#take=${encodeURIComponent(speak.current.id)}` : view === "takes" ? "#takes" : "";
   history.replaceState(null, "", hash || location.pathname + location.search);
 }
 for (const v of VIEWS) el(`show-${v}`).addEventListener("click", () => showView(v));
@@ -81,19 +89,19 @@ function loadFromHash(): void {
   const unitId = params.get("library");
   if (unitId !== null) {
     showView("library", false);
-    if (unitId && unitKey(unitId) !== viewer.currentId) void library.open(unitId);
+    if (unitId && unitId !== playingUnit(viewer.playing)) void library.open(unitId);
     return;
   }
   const takeId = params.get("take");
   if (takeId !== null) {
     showView(params.has("takes") ? "takes" : "speak", false);
-    if (takeId && takeKey(takeId) !== viewer.currentId) void takes.open(takeId);
+    if (takeId && takeId !== playingTake(viewer.playing)) void speak.open(takeId);
     return;
   }
   if (params.has("takes")) return showView("takes", false);
   const wanted = params.get("sample");
   if (wanted !== null || params.has("samples")) showView("samples", false);
-  const sample = wanted && wanted !== viewer.currentId ? samples.find(wanted) : undefined;
+  const sample = wanted && wanted !== playingSample(viewer.playing) ? samples.find(wanted) : undefined;
   if (sample) void samples.load(sample);
 }
 window.addEventListener("hashchange", loadFromHash);
@@ -117,7 +125,7 @@ function openFile(file: File): void {
   const kind = classifyFile(file.name, file.type);
   if (kind === "bvh" || kind === "motion-json") void samples.loadFile(file);
   else if (kind === "avatar") void openAvatar(file);
-  else void takes.upload(file); // audio, or a clear "not an audio file" message
+  else void speak.upload(file); // audio, or a clear "not an audio file" message
 }
 enableWindowDrop(el("drop-hint"), openFile);
 el<HTMLInputElement>("avatar-input").addEventListener("change", (ev) => {
@@ -138,9 +146,9 @@ installTestHook({
       time: s.time,
       frame: s.frame,
       playing: viewer.transport.playing,
-      sampleId: viewer.currentId,
+      sampleId: playingLabel(viewer.playing),
       numFrames: s.numFrames,
-      takeId: viewer.currentId?.startsWith("take:") ? viewer.currentId.slice(5) : null,
+      takeId: playingTake(viewer.playing),
       audioTime: audio ? audio.currentTime : null,
       audioPaused: audio ? audio.paused : null,
       renderCount: viewer.renderCount,
@@ -166,7 +174,7 @@ async function init(): Promise<void> {
       status.textContent = "server offline";
       status.dataset.ok = "false";
     });
-  if (!kiosk.enabled) void takes.refresh();
+  if (!kiosk.enabled) void takeList.refresh();
   await samples.init();
   if (!kiosk.enabled) loadFromHash();
 }

@@ -4,6 +4,7 @@ import { el, errorText, markCurrent, type ShowMessage } from "./dom";
 import { enableRowKeys } from "./libraryView";
 import { parseMotion, parseMotionText } from "./motionJson";
 import { filterSamples, formatTime, groupBySource } from "./sampleList";
+import { filePlaying, playingSample, samplePlaying } from "./playing";
 import { canonicalSkeleton } from "./skeleton";
 import type { Viewer } from "./viewer";
 
@@ -98,7 +99,7 @@ export class SamplesPanel {
   }
 
   markActive(): void {
-    markCurrent(this.ui.list.querySelectorAll<HTMLButtonElement>("button.sample"), this.viewer.currentId);
+    markCurrent(this.ui.list.querySelectorAll<HTMLButtonElement>("button.sample"), playingSample(this.viewer.playing));
   }
 
   async load(sample: SampleInfo): Promise<void> {
@@ -107,7 +108,7 @@ export class SamplesPanel {
     try {
       const motion = parseMotion(await fetchSampleMotion(sample.id), canonicalSkeleton);
       if (!current()) return;
-      this.viewer.load(motion, sample.id, `${sample.source} / ${sample.name}`);
+      this.viewer.load(motion, samplePlaying(sample.id), `${sample.source} / ${sample.name}`);
       history.replaceState(null, "", `#sample=${encodeURIComponent(sample.id)}`);
     } catch (e) {
       if (!current()) return;
@@ -124,7 +125,7 @@ export class SamplesPanel {
     try {
       const motion = isJson ? parseMotionText(await file.text(), canonicalSkeleton) : parseMotion(await importBvh(file, file.name), canonicalSkeleton);
       if (!current()) return;
-      this.viewer.load(motion, `${isJson ? "file" : "bvh"}:${file.name}`, file.name);
+      this.viewer.load(motion, filePlaying(isJson ? "json" : "bvh", file.name), file.name);
       history.replaceState(null, "", location.pathname + location.search);
     } catch (e) {
       if (!current()) return;

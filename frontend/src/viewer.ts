@@ -9,6 +9,7 @@ import { el, isTyping } from "./dom";
 import { fitBox, isUpperBody, motionBox, type Insets } from "./framing";
 import { Mannequin } from "./mannequin";
 import type { Motion } from "./motionJson";
+import type { Playing } from "./playing";
 import { Player, samplePose } from "./player";
 import { formatTime } from "./sampleList";
 import { canonicalSkeleton } from "./skeleton";
@@ -45,7 +46,7 @@ export class Viewer {
   /** The framing of whole-body motion (kiosk mode has its own). */
   defaultFraming: ViewName = "body";
   private box: THREE.Box3 | null = null;
-  private _id: string | null = null;
+  private _playing: Playing | null = null;
   private title = "Rest pose";
   private seeking = false;
   private shownTime = -1;
@@ -95,9 +96,9 @@ export class Viewer {
     });
   }
 
-  /** What plays: an id like "library:<unit>", "take:<id>", a sample id; null at rest. */
-  get currentId(): string | null {
-    return this._id;
+  /** What plays; null at rest. */
+  get playing(): Playing | null {
+    return this._playing;
   }
 
   /** Pose at any time of the current motion without showing it: root (3) and local quaternions (4 per joint). */
@@ -110,8 +111,8 @@ export class Viewer {
     return { root: [...root], quats: [...quats] };
   }
 
-  load(motion: Motion, id: string, title: string, opts: LoadOptions = {}): void {
-    this._id = id;
+  load(motion: Motion, playing: Playing, title: string, opts: LoadOptions = {}): void {
+    this._playing = playing;
     this.framing = opts.framing ?? this.defaultFraming;
     this.box = this.framing === "gesture" ? motionBox(motion, this.mannequin, isUpperBody) : null;
     this.title = `${title} · ${motion.numFrames} frames @ ${motion.fps} fps`;
@@ -136,7 +137,7 @@ export class Viewer {
   /** Back to the rest pose with nothing loaded (kiosk reset). */
   unload(): void {
     this.transport.attach(null);
-    this._id = null;
+    this._playing = null;
     this.player.unload();
     this.mannequin.restPose();
     this.avatar?.setPose([0, 95, 0], canonicalSkeleton.joints.flatMap(() => [0, 0, 0, 1]));

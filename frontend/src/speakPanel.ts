@@ -1,15 +1,15 @@
 /**
- * The Speak and Takes views: record or upload speech, style and gamma, the job's progress,
- * the result (automatic gamma, re-run, downloads) and the history of takes.
+ * The Speak view: record or upload speech, style and gamma, the job's progress, the result
+ * (automatic gamma, re-run, downloads), and showing a take on the stage. The history of takes
+ * is `TakesView`; it hears of every take this panel makes through `onTakeChanged`.
  */
-import { ApiError } from "./api";
 import { el, errorText, type ShowMessage } from "./dom";
-import { mergeTake, renderTakeList } from "./history";
 import { parseMotion, type Motion } from "./motionJson";
+import { takePlaying } from "./playing";
 import { followTake, STAGE_LABELS, STAGES, stageStates, type ProgressUpdate } from "./progress";
 import { Recorder, type Recording } from "./recorder";
 import { canonicalSkeleton } from "./skeleton";
-import { createTake, deleteTake, fetchTake, fetchTakeAudio, fetchTakeMotion, fetchTakes, takeUrl, type Take, type TakeRequest } from "./takesApi";
+import { createTake, fetchTake, fetchTakeAudio, fetchTakeMotion, takeUrl, type Take, type TakeRequest } from "./takesApi";
 import type { Timeline } from "./timeline";
 import { takeSpans } from "./timeline";
 import { AUDIO_ACCEPT, uploadProblem } from "./upload";
@@ -17,8 +17,6 @@ import type { Viewer } from "./viewer";
 import { formatTime } from "./sampleList";
 
 export const STYLE_EXAMPLES = ["happy", "excited", "like a confident teacher", "tired", "angry", "shy", "like an old man", "theatrical"];
-
-export const takeKey = (id: string): string => `take:${id}`;
 
 /** Wait for the audio element to know its duration (or give up after `ms`). */
 function metadata(audio: HTMLAudioElement, ms = 5000): Promise<void> {
@@ -30,8 +28,7 @@ function metadata(audio: HTMLAudioElement, ms = 5000): Promise<void> {
   });
 }
 
-export class TakesPanel {
-  private takes: Take[] = [];
+export class SpeakPanel {
   /** The take on the stage. */
   current: Take | null = null;
   private audioUrl: string | null = null;
@@ -44,6 +41,8 @@ export class TakesPanel {
   onProgress: ((update: ProgressUpdate | null) => void) | null = null;
   /** Called when a take's first frame is on the way (after the motion and audio arrived). */
   onTakeShown: ((take: Take) => void) | null = null;
+  /** Called when a take this panel made changed (created, finished, failed) or another one went on the stage. */
+  onTakeChanged: ((take: Take) => void) | null = null;
   private readonly ui = {
     record: el<HTMLButtonElement>("record"),
     recordLabel: el<HTMLSpanElement>("record-label"),
@@ -63,8 +62,6 @@ export class TakesPanel {
     rerun: el<HTMLButtonElement>("rerun"),
     downloadBvh: el<HTMLAnchorElement>("download-bvh"),
     downloadJson: el<HTMLAnchorElement>("download-json"),
-    takeList: el<HTMLUListElement>("take-list"),
-    takeCount: el<HTMLSpanElement>("take-count"),
   };
 
   constructor(
@@ -108,13 +105,6 @@ export class TakesPanel {
     ui.stages.replaceChildren(stageFrag);
     ui.gamma.addEventListener("input", () => (ui.gammaValue.textContent = Number(ui.gamma.value).toFixed(2)));
     ui.rerun.addEventListener("click", () => void this.rerun());
-    ui.takeList.addEventListener("click", (ev) => {
-      const target = ev.target as HTMLElement;
-      const del = target.closest<HTMLButtonElement>("button.take-delete");
-      if (del?.dataset.id) return void this.remove(del.dataset.id);
-      const open = target.closest<HTMLButtonElement>("button.take");
-      if (open?.dataset.id) void this.open(open.dataset.id);
-    });
     this.viewer.transport.onPlayError = () => this.showMessage("Press play (or Space) to hear the take", "info");
   }
 
@@ -124,34 +114,6 @@ export class TakesPanel {
 
   get recording(): boolean {
     return this.recorder.recording;
-  }
-
-  // ---- history ---------------------------------------------------------------------------
-
-  async refresh(): Promise<void> {
-    try {
-      this.takes = await fetchTakes();
-    } catch (e) {
-      if (!(e instanceof ApiError && e.status === 404)) this.showMessage(`Could not list the takes: ${errorText(e)}`);
-    }
-    this.renderList();
-    this.ui.takeList.dataset.loaded = "true";
-  }
-
-  renderList(): void {
-    renderTakeList(this.ui.takeList, this.takes, this.current?.id ?? null);
-    this.ui.takeCount.textContent = this.takes.length ? String(this.takes.length) : "";
-  }
-
-  private async remove(id: string): Promise<void> {
-    try {
-      await deleteTake(id);
-      this.takes = this.takes.filter((t) => t.id !== id);
-      if (this.current?.id === id) this.clear();
-      this.renderList();
-    } catch (e) {
-      this.showMessage(`Could not delete the take: ${errorText(e)}`);
-    }
   }
 
   // ---- input -----------------------------------------------------------------------------
@@ -212,11 +174,9 @@ export class TakesPanel {
     this.showProgress({ status: "queued", stage: null, fraction: 0, stageFraction: null });
     try {
       const take = await createTake({ ...req, style: req.style ?? this.ui.style.value, transcript: req.transcript ?? this.ui.transcript.value });
-      this.takes = mergeTake(this.takes, take);
-      this.renderList();
+      this.onTakeChanged?.(take);
       const final = await followTake(take.id, { onProgress: (p) => this.showProgress(p) });
-      this.takes = mergeTake(this.takes, final);
-      this.renderList();
+      this.onTakeChanged?.(final);
       if (final.status === "failed") throw new Error(final.error ?? "the take failed");
       if (final.status !== "done") throw new Error(`the take is still ${final.status}`);
       this.showProgress({ status: "done", stage: "save", fraction: 1, stageFraction: 1 });
@@ -270,10 +230,10 @@ export class TakesPanel {
     await metadata(this.audio);
     if (!current()) return;
     this.current = take;
-    this.viewer.load(motion, takeKey(take.id), take.filename, { audio: this.audio });
+    this.viewer.load(motion, takePlaying(take.id), take.filename, { audio: this.audio });
     this.timeline.set(Math.max(motion.duration, Number.isFinite(this.audio.duration) ? this.audio.duration : 0), takeSpans(motion.words, motion.segments));
     this.showResult(take, motion);
-    this.renderList();
+    this.onTakeChanged?.(take);
     history.replaceState(null, "", `${location.pathname}${location.search}#take=${encodeURIComponent(take.id)}`);
     this.onTakeShown?.(take);
   }
