@@ -52,6 +52,7 @@ frontend/dist/index.html: node_modules/.installed $(shell find frontend/src fron
 # --- test suites ----------------------------------------------------------------------
 lint:
 	$(VENV)/bin/ruff check backend tests
+	$(VENV)/bin/mypy
 
 pytest:
 	$(PY) -m pytest -p no:cacheprovider tests

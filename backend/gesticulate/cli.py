@@ -9,6 +9,8 @@ from pathlib import Path
 
 from gesticulate.paths import default_data_root
 
+Subparsers = argparse._SubParsersAction  # the type argparse gives subcommand groups
+
 
 def _cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
@@ -155,8 +157,8 @@ def _cmd_train_eval_nets(args: argparse.Namespace) -> int:
 
 
 def _cmd_train_retrieval(args: argparse.Namespace) -> int:
+    from gesticulate.retrieval.cli_commands import train_all
     from gesticulate.retrieval.config import ABLATIONS
-    from gesticulate.retrieval.pipeline import train_all
 
     ablations = [] if args.no_ablations else ["full_short", *ABLATIONS]
     done = train_all(args.minutes, args.steps, args.ablation_minutes, args.ablation_steps, ablations, threads=args.threads,
@@ -166,7 +168,7 @@ def _cmd_train_retrieval(args: argparse.Namespace) -> int:
 
 
 def _cmd_eval_retrieval(args: argparse.Namespace) -> int:
-    from gesticulate.retrieval.pipeline import eval_all, format_tables
+    from gesticulate.retrieval.cli_commands import eval_all, format_tables
 
     report = eval_all(asr_items=args.asr)
     print(format_tables(report))
@@ -178,7 +180,12 @@ def _cmd_eval_retrieval(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gesticulate", description="Speech in, 3D gestures out.")
     sub = parser.add_subparsers(dest="command", required=True)
+    for add in (_add_serve, _add_synth, _add_bench, _add_check_retarget, _add_convert, _add_library, _add_train, _add_eval):
+        add(sub)
+    return parser
 
+
+def _add_serve(sub: Subparsers) -> None:
     serve = sub.add_parser("serve", help="serve the web app and its API")
     serve.add_argument("--host", default="127.0.0.1")
     serve.add_argument("--port", type=int, default=8000)
@@ -187,6 +194,8 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--workers", type=int, help="takes made at the same time (default: $GESTICULATE_WORKERS or 2)")
     serve.set_defaults(func=_cmd_serve)
 
+
+def _add_synth(sub: Subparsers) -> None:
     synth = sub.add_parser("synth", help="speech in, gestures out: a BVH (and the motion JSON) for an audio file")
     synth.add_argument("speech", help="wav, mp3, ogg/opus, webm/opus, m4a, flac, ...")
     synth.add_argument("-o", "--output", required=True, help="out.bvh")
@@ -201,6 +210,8 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--max-seconds", type=float, default=None, help="refuse longer audio")
     synth.set_defaults(func=_cmd_synth)
 
+
+def _add_bench(sub: Subparsers) -> None:
     bench = sub.add_parser("bench", help="time the whole pipeline on real speech (stages, real-time factor, memory)")
     bench.add_argument("speech", nargs="?", help="speech file (default: the BEAT2 take in the data folder)")
     bench.add_argument("--long-minutes", type=float, default=10.0, help="also a input this long, made by repetition (0: skip)")
@@ -208,16 +219,22 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", help="also write the figures to this JSON file")
     bench.set_defaults(func=_cmd_bench)
 
+
+def _add_check_retarget(sub: Subparsers) -> None:
     check = sub.add_parser("check-retarget", help="retarget every take and print the bone-direction fidelity")
     check.add_argument("--data", default=str(default_data_root()))
     check.add_argument("--images", help="also draw source/target pictures into this folder")
     check.set_defaults(func=_cmd_check_retarget)
 
+
+def _add_convert(sub: Subparsers) -> None:
     convert = sub.add_parser("convert", help="retarget a BVH or SMPL-X npz onto the canonical skeleton")
     convert.add_argument("input")
     convert.add_argument("-o", "--output", required=True, help="out.bvh or out.json")
     convert.set_defaults(func=_cmd_convert)
 
+
+def _add_library(sub: Subparsers) -> None:
     library = sub.add_parser("library", help="build, list and show the semantic gesture library")
     lib_sub = library.add_subparsers(dest="library_command", required=True)
     lib_build = lib_sub.add_parser("build", help="rebuild models/library from the data folder")
@@ -236,6 +253,8 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--library", help="library folder to read (default: models/library)")
     library.set_defaults(func=_cmd_library)
 
+
+def _add_train(sub: Subparsers) -> None:
     train_cmd = sub.add_parser("train", help="train a model").add_subparsers(dest="what", required=True)
     gen = train_cmd.add_parser("generator", help="train the diffusion generator (run under torchrun for DDP)")
     gen.add_argument("--data-root", default=str(default_data_root()), help="Bandai + the BEAT2 take (default: ../shared/data)")
@@ -270,6 +289,8 @@ def build_parser() -> argparse.ArgumentParser:
     ret.add_argument("--threads", type=int, default=1)
     ret.set_defaults(func=_cmd_train_retrieval)
 
+
+def _add_eval(sub: Subparsers) -> None:
     eval_cmd = sub.add_parser("eval", help="evaluate a model").add_subparsers(dest="what", required=True)
     ev = eval_cmd.add_parser("generator", help="FGD, diversity, beat alignment, energy-speed correlation, style recognition")
     ev.add_argument("--data-root", default=str(default_data_root()))
@@ -288,7 +309,6 @@ def build_parser() -> argparse.ArgumentParser:
     evs.add_argument("--json", help="also write the figures to this JSON file")
     evs.add_argument("--threads", type=int, default=2)
     evs.set_defaults(func=_cmd_eval_synthesis)
-    return parser
 
 
 def main(argv: list[str] | None = None) -> int:

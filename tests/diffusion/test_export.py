@@ -11,11 +11,13 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
+from gesticulate.constants import FPS  # noqa: E402
 from gesticulate.diffusion.export import TorchDenoise, example_inputs, export_denoiser  # noqa: E402
 from gesticulate.diffusion.model import Denoiser  # noqa: E402
 from gesticulate.diffusion.representation import Normalizer  # noqa: E402
 from gesticulate.diffusion.sampler import Conditions, Generator, onnx_denoiser  # noqa: E402
-from gesticulate.text.frames import Word  # noqa: E402
+from gesticulate.pipeline.conditions import build_conditions  # noqa: E402
+from gesticulate.transcript.words import Word  # noqa: E402
 from tests.diffusion.small import small_config  # noqa: E402
 
 
@@ -46,12 +48,14 @@ def test_runtime_sampler_matches_torch_sampler(exported, gamma: float) -> None:
     rng = np.random.default_rng(1)
     audio = rng.standard_normal((95, 44)).astype(np.float32)
     words = [Word("hello", 0.2, 0.6), Word("there", 0.7, 1.1)]
+    cond, choice = build_conditions(audio, words, "excited", gamma, enc, FPS)
     runs = []
     for denoise in (onnx_denoiser(folder / "denoiser.onnx"), TorchDenoise(model)):
-        gen = Generator(cfg, normalizer, denoise, enc)
-        runs.append(gen.generate(audio, words, "excited", None, 95, steps=4, gamma=gamma, seed=7))
+        gen = Generator(cfg, normalizer, denoise)
+        feats = gen.sample_features(cond, 95, gen.seed_features(None), 4, np.random.default_rng(7))
+        runs.append(gen.decode_motion(feats))
     a, b = runs
-    assert a.num_frames == b.num_frames == 95 and a.meta["gamma"] == gamma
+    assert a.num_frames == b.num_frames == 95 and choice.gamma == gamma
     np.testing.assert_allclose(a.rotations, b.rotations, atol=1e-4)
     np.testing.assert_allclose(a.root_positions, b.root_positions, atol=1e-3)
 
@@ -65,13 +69,14 @@ def test_windows_join_through_the_seed_frames(exported) -> None:
         100, None, 3, rng,
     )
     assert feats.shape == (100, cfg.motion_dim)
-    seeded = gen.sample_features(
-        Conditions(None, None, None, 0.0),
-        50, feats[-cfg.seed_frames :], 3, rng,
-    )
-    # The seed comes back unchanged at the front, then 50 new frames.
-    assert seeded.shape == (cfg.seed_frames + 50, cfg.motion_dim)
-    np.testing.assert_allclose(seeded[: cfg.seed_frames], feats[-cfg.seed_frames :], atol=1e-6)
+    def continued(seed: np.ndarray | None) -> np.ndarray:
+        return gen.sample_features(Conditions(None, None, None, 0.0), 50, seed, 3, np.random.default_rng(5))
+
+    seeded = continued(feats[-cfg.seed_frames :])
+    # 50 new frames that depend on the seed frames they continue.
+    assert seeded.shape == (50, cfg.motion_dim)
+    np.testing.assert_array_equal(seeded, continued(feats[-cfg.seed_frames :]))
+    assert np.abs(seeded - continued(None)).max() > 1e-3
 
 
 def test_export_is_fp32_onnx(exported) -> None:
@@ -100,27 +105,13 @@ def test_sampler_on_basis_axes_returns_full_features_and_known_frames_exactly(tm
     mask = np.zeros(90, bool)
     mask[30:50] = True
     for denoise in (onnx_denoiser(tmp_path / "denoiser.onnx"), TorchDenoise(model)):
-        gen = Generator(cfg, normalizer, denoise, None, basis)
+        gen = Generator(cfg, normalizer, denoise, basis)
         assert gen.feature_dim == 315
         feats = gen.sample_features(Conditions(None, None, None, 0.0), 90, None, 3, np.random.default_rng(0), known, mask)
         assert feats.shape == (90, 315)
         np.testing.assert_array_equal(feats[30:50], known[30:50])
         runs.append(feats)
     np.testing.assert_allclose(runs[0], runs[1], atol=1e-3)
-
-
-def test_smoothing_removes_frame_to_frame_noise_and_keeps_slow_motion() -> None:
-    from gesticulate.diffusion.sampler import smooth_in_time
-
-    rng = np.random.default_rng(0)
-    t = np.arange(120) / 30.0
-    slow = np.sin(2 * np.pi * 1.0 * t)[None, :, None]  # a 1 Hz gesture
-    noise = 0.1 * rng.standard_normal((1, 120, 1))
-    out = smooth_in_time(slow + noise, 2.0)
-    assert np.abs(np.diff(out - slow, axis=1)).mean() < 0.25 * np.abs(np.diff(noise, axis=1)).mean()
-    assert np.abs(out - slow)[:, 10:-10].max() < 0.2  # the gesture itself kept (1 Hz loses ~8 %)
-    np.testing.assert_array_equal(smooth_in_time(slow, 0.0), slow)
-    np.testing.assert_allclose(smooth_in_time(np.ones((2, 30, 3)), 2.0), 1.0)
 
 
 def test_generator_refuses_a_basis_config_without_its_basis(exported) -> None:

@@ -10,23 +10,16 @@ import pytest
 
 from gesticulate.audio.decode import DecodedAudio
 from gesticulate.audio.features import audio_features, normalize
-from gesticulate.blending.seams import peak_acceleration_near, reference_acceleration
-from gesticulate.diffusion.representation import features_to_motion
+from gesticulate.blending.clips import known_frames
+from gesticulate.blending.seams import SeamConfig, join_seams, seam_frames
+from gesticulate.blending.smoothness import peak_acceleration_near, reference_acceleration
 from gesticulate.diffusion.sampler import Conditions
 from gesticulate.importers.catalog import find_takes
 from gesticulate.motion.motion import Motion
 from gesticulate.motion.rotations import quat_angle, quat_conjugate, quat_multiply
 from gesticulate.pipeline import Synthesizer
-from gesticulate.pipeline.compose import (
-    ComposeConfig,
-    compose,
-    generate_timeline,
-    known_frames,
-    place_clips,
-    seam_frames,
-)
+from gesticulate.pipeline.compose import generate_around, place_clips
 from gesticulate.retrieval.inference import Placement
-from gesticulate.skeleton import canonical_skeleton
 
 SECONDS = 30
 
@@ -47,7 +40,7 @@ def layout(synthesizer: Synthesizer, seed: int) -> list[Placement]:
 
 
 def to_motion(synthesizer: Synthesizer, feats: np.ndarray) -> Motion:
-    return features_to_motion(synthesizer.generator.normalizer.decode(feats.astype(np.float64)), canonical_skeleton(), 30.0)
+    return synthesizer.generator.decode_motion(feats)
 
 
 @pytest.fixture(scope="module")
@@ -65,16 +58,18 @@ def training_p99(data_root: Path) -> float:
 
 @pytest.fixture(scope="module")
 def composed(synthesizer: Synthesizer, conditions: Conditions) -> list[dict[str, object]]:
+    gen = synthesizer.generator
     runs = []
     for seed in range(3):
         n = SECONDS * 30
-        clips = place_clips(layout(synthesizer, seed), synthesizer.library, synthesizer.generator, n, 8)
-        start = synthesizer._seed_features(None)
+        clips = place_clips(layout(synthesizer, seed), synthesizer.library, gen, n, 8)
+        start = gen.seed_features(None)
+        rng = np.random.default_rng(seed)
+        generated = generate_around(gen, conditions, clips, n, start, 20, rng)
         runs.append({
             "clips": clips,
-            "resampled": compose(synthesizer.generator, conditions, n, clips, start, 20, np.random.default_rng(seed)),
-            "crossfade": compose(synthesizer.generator, conditions, n, clips, start, 20, np.random.default_rng(seed),
-                                 ComposeConfig(resample_seams=False)),
+            "resampled": join_seams(gen, conditions, generated, clips, start, rng),
+            "crossfade": join_seams(gen, conditions, generated, clips, start, rng, SeamConfig(resample=False)),
         })
     return runs
 
@@ -124,5 +119,5 @@ def test_generation_keeps_known_frames_exactly(synthesizer: Synthesizer, conditi
     clips = [dataclasses.replace(c, fade_in=0, fade_out=0) for c in clips if c.stop <= n]
     known, mask = known_frames(clips, n, synthesizer.generator.feature_dim)
     assert mask.any()
-    out = generate_timeline(synthesizer.generator, conditions, known, mask, None, 8, np.random.default_rng(0))
+    out = generate_around(synthesizer.generator, conditions, clips, n, None, 8, np.random.default_rng(0))
     np.testing.assert_allclose(out[mask], known[mask], atol=1e-5)

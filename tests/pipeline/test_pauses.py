@@ -1,6 +1,6 @@
 import numpy as np
 
-from gesticulate.pipeline.pauses import moving_average, rest_weights, settle_pauses
+from gesticulate.pipeline.pauses import rest_weights, settle_pauses
 
 
 def test_rest_weights_rise_with_the_distance_to_speech() -> None:
@@ -10,14 +10,6 @@ def test_rest_weights_rise_with_the_distance_to_speech() -> None:
     assert (w[40:50] == 0).all()
     np.testing.assert_allclose(w[[55, 60, 35, 30]], [0.6, 1.0, 0.5, 1.0])
     assert (rest_weights(np.zeros(5, bool), 30.0) == 1).all()
-
-
-def test_moving_average_is_the_centred_mean_with_edges_held() -> None:
-    x = np.random.default_rng(0).standard_normal((50, 3))
-    out = moving_average(x, 5)
-    np.testing.assert_allclose(out[10], x[8:13].mean(axis=0))
-    np.testing.assert_allclose(out[0], (3 * x[0] + x[1] + x[2]) / 5)
-    assert out.shape == x.shape
 
 
 def test_pauses_settle_and_speech_and_units_are_untouched() -> None:

@@ -1,9 +1,11 @@
 import numpy as np
 
+from gesticulate.constants import FPS
 from gesticulate.library import load_library
 from gesticulate.retrieval.augment import add_noise, pitch_shift, reverb, stretch_index, take
-from gesticulate.retrieval.data import TEST_VOICE, TRAIN_VOICES, frame_text, make_items, spread_words
+from gesticulate.retrieval.data import TEST_VOICE, TRAIN_VOICES, make_items, spread_words
 from gesticulate.retrieval.inference import _stem
+from gesticulate.text.frames import frame_word_vectors
 
 
 def test_split_holds_out_sentences_and_voice() -> None:
@@ -28,7 +30,7 @@ def test_words_spread_over_the_voiced_span_by_length() -> None:
     assert words[0].start == 0.5 and abs(words[-1].end - 2.5) < 1e-9
     assert words[2].duration > words[1].duration
     vecs = np.eye(6, 384, dtype=np.float32)
-    f = frame_text(words, vecs, 90)
+    f = frame_word_vectors(words, vecs, 90, FPS)
     assert not f[:15].any() and f[16, 0] == 1.0 and not f[76:].any()
 
 

@@ -71,7 +71,7 @@ def test_auto_gamma_weakens_the_style_of_the_shipped_model_where_the_transcript_
     # conflicting transcript: the conflicting one must stay closer to the unstyled motion.
     from gesticulate.diffusion.sampler import Conditions, Generator
 
-    gen = Generator.load(MODEL, encoder=enc)
+    gen = Generator.load(MODEL)
     style = enc.embed(["energetic"])[0]
     agree = auto_gamma("Let us go, this is amazing, I cannot wait!", "energetic", enc).gamma
     conflict = auto_gamma("I am so exhausted, I just want to lie down and sleep.", "energetic", enc).gamma

@@ -10,7 +10,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from gesticulate.diffusion.sampler import Generator  # noqa: E402
+from gesticulate.diffusion.sampler import Conditions, Generator  # noqa: E402
 from gesticulate.training.train import TrainConfig, train  # noqa: E402
 from tests.diffusion.small import small_config  # noqa: E402
 from tests.training.speech_data import write_beat_folder  # noqa: E402
@@ -33,7 +33,9 @@ def test_train_loop_saves_a_model_the_runtime_can_sample(tmp_path: Path) -> None
     recorded = json.loads((tmp_path / "model" / "train.json").read_text())["train"]
     assert not Path(recorded["out_dir"]).is_absolute() and not Path(recorded["extra"][0].partition(":")[2]).is_absolute()
     assert (REPO / recorded["out_dir"]).resolve() == (tmp_path / "model").resolve()
-    motion = Generator.load(tmp_path / "model").generate(None, None, "happy", None, 45, steps=3, gamma=0.5)
+    gen = Generator.load(tmp_path / "model")
+    motion = gen.decode_motion(gen.sample_features(Conditions(None, None, None, 0.5), 45, gen.seed_features(None), 3,
+                                                   np.random.default_rng(0)))
     assert motion.num_frames == 45 and np.isfinite(motion.rotations).all()
 
 

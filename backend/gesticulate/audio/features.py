@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from gesticulate.constants import FPS
+
 SAMPLE_RATE = 16000
 N_MELS = 40
 FEATURE_DIM = N_MELS + 4
@@ -17,7 +19,7 @@ HOP = 160  # 10 ms analysis hop, then interpolated to the motion's frame times
 Array = NDArray[np.float32]
 
 
-def n_frames_for(n_samples: int, sr: int = SAMPLE_RATE, fps: float = 30.0) -> int:
+def n_frames_for(n_samples: int, sr: int = SAMPLE_RATE, fps: float = FPS) -> int:
     return int(np.floor(n_samples / sr * fps + 1e-6))
 
 
@@ -25,7 +27,7 @@ CHUNK_S = 30.0  # longer audio is analysed in pieces, so memory stays flat howev
 PAD_S = 1.0  # context analysed on each side of a piece and then dropped
 
 
-def audio_features(wave: NDArray, sr: int = SAMPLE_RATE, fps: float = 30.0, n_frames: int | None = None) -> Array:
+def audio_features(wave: NDArray, sr: int = SAMPLE_RATE, fps: float = FPS, n_frames: int | None = None) -> Array:
     """(n_frames, 44) features at times ``i / fps``; ``n_frames`` defaults to the audio's length."""
     if sr != SAMPLE_RATE:
         raise ValueError(f"expected {SAMPLE_RATE} Hz audio, got {sr} Hz (resample first)")

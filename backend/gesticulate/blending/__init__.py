@@ -1,1 +1,2 @@
-"""Joining motion pieces: weighted cross-fades (eq. 25) and seam smoothness measures."""
+"""Joining retrieved units and generated motion: clips on the timeline, cross-fades (eq. 25),
+seam resampling (eq. 26), and the smoothness measures seams are held to."""

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from gesticulate.blending.clips import Clip
 from gesticulate.diffusion.sampler import Conditions, Generator
 
 Array = NDArray[np.float32]
@@ -90,3 +91,29 @@ def masked_resample(
             for r in group:
                 out[r.start : r.stop] = wins[b, r.start - start : r.stop - start]
     return out
+
+
+def seam_regions(clips: list[Clip]) -> list[Region]:
+    """Each cross-fade plus as many generated frames outside it: the frames eq. 26 draws again."""
+    regions: list[Region] = []
+    for c in clips:
+        if c.fade_in:
+            regions.append(Region(c.start - c.fade_in, c.start + c.fade_in))
+        if c.fade_out:
+            regions.append(Region(c.stop - c.fade_out, c.stop + c.fade_out))
+    return regions
+
+
+def resample_seams(
+    generator: Generator, cond: Conditions, features: Array, clips: list[Clip], seed: Array | None, steps: int,
+    rng: np.random.Generator,
+) -> Array:
+    """Eq. 26 on every seam; the seed frames go in front, so a seam on the first frames still starts from them."""
+    regions = seam_regions(clips)
+    if seed is None:
+        return masked_resample(generator, features, regions, cond, steps, rng)
+    s = len(seed)
+    # The seed frames themselves are never redrawn: a region reaching before frame 0 starts at it.
+    shifted = [Region(max(r.start, 0) + s, r.stop + s) for r in regions]
+    full = masked_resample(generator, np.concatenate([seed, features]), shifted, cond.delayed(s), steps, rng)
+    return full[s:]

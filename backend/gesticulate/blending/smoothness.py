@@ -1,4 +1,4 @@
-"""How smooth a join is: joint accelerations near a seam against those of real motion."""
+"""How smooth a join is: joint accelerations near a seam against those of real motion (the bar seams are held to)."""
 
 from __future__ import annotations
 

@@ -15,12 +15,14 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from gesticulate.constants import FPS
 from gesticulate.motion.motion import Motion
 from gesticulate.motion.rotations import quat_to_6d, sixd_to_quat
 from gesticulate.skeleton import Skeleton
 
 Array = NDArray[np.float64]
 ROOT_DIMS = 3
+ROOT_VELOCITY = slice(0, 2)  # the channels of the root's ground-plane step per frame
 
 
 def feature_dim(skeleton: Skeleton) -> int:
@@ -39,7 +41,7 @@ def motion_to_features(motion: Motion) -> Array:
 
 
 def features_to_motion(
-    features: Array, skeleton: Skeleton, fps: float = 30.0, start_xz: Array | None = None, meta: dict | None = None
+    features: Array, skeleton: Skeleton, fps: float = FPS, start_xz: Array | None = None, meta: dict | None = None
 ) -> Motion:
     """Invert ``motion_to_features``; the ground-plane path is integrated from ``start_xz``."""
     features = np.asarray(features, dtype=np.float64)

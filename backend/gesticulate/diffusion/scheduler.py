@@ -65,7 +65,7 @@ class DDIMScheduler:
     def alpha_bar(self, t: int) -> float:
         return 1.0 if t < 0 else float(self.alphas_cumprod[t])
 
-    def add_noise(self, x0: Array, noise: Array, t: int) -> Array:
+    def add_noise(self, x0: NDArray, noise: NDArray, t: int) -> Array:
         """Forward process q(x_t | x_0); ``t = -1`` returns ``x0`` itself."""
         ab = self.alpha_bar(t)
         return np.sqrt(ab) * x0 + np.sqrt(1.0 - ab) * noise
@@ -86,7 +86,7 @@ class DDIMScheduler:
             x_prev = x_prev + sigma * rng.standard_normal(x_t.shape)
         return x_prev
 
-    def inpaint(self, x: Array, known: Array, mask: Array, t: int, rng: np.random.Generator) -> Array:
+    def inpaint(self, x: NDArray, known: NDArray, mask: NDArray, t: int, rng: np.random.Generator) -> Array:
         """Put the known frames back, noised to step ``t`` (``mask`` broadcasts over ``x``; 1 = known).
 
         At ``t = -1`` (after the last step) they are put back clean.

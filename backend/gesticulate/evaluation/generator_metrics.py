@@ -14,18 +14,24 @@ of motion generated for each style prompt (top-1), and wrist speed / amplitude p
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
+from gesticulate.constants import FPS
 from gesticulate.diffusion.representation import Normalizer
+from gesticulate.paths import BUILD_DIR, beat2_take
 from gesticulate.style.prompts import canonical_style
-from gesticulate.training.data import FPS, Clip, load_bandai_clips, load_beat2_folder, split_clip
+from gesticulate.training.data import Clip, load_bandai_clips, load_beat2_folder, split_clip
 
-REPO = Path(__file__).resolve().parents[3]
-EVAL_DIR = REPO / "build" / "generator-eval"
+if TYPE_CHECKING:
+    import torch
+
+EVAL_DIR = BUILD_DIR / "generator-eval"
 WINDOW = 60
 SIGMA = 0.3
 WRISTS = (9, 28)  # LeftHand, RightHand
@@ -218,10 +224,14 @@ def build_eval_nets(data_root: Path, normalizer: Normalizer, eval_dir: Path = EV
     return train_eval_nets(every, load_bandai_clips(data_root, "train"), normalizer, eval_dir)
 
 
+class _Embedder(Protocol):
+    def embed(self, x: torch.Tensor) -> torch.Tensor: ...
+
+
 @dataclass
 class EvalNets:
-    ae: object
-    clf: object
+    ae: _Embedder  # the autoencoder of _nets: only its windows' embedding is used here
+    clf: Callable[[torch.Tensor], torch.Tensor]  # the style classifier of _nets: windows to logits
     normalizer: Normalizer
 
     @classmethod
@@ -266,7 +276,7 @@ def _standard_error(x: Array) -> float:
     return float(x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else 0.0
 
 
-def _shuffle_blocks(a: Array, block: int, rng: np.random.Generator) -> Array:
+def _shuffle_blocks(a: NDArray[np.float32], block: int, rng: np.random.Generator) -> NDArray[np.float32]:
     blocks = [a[i : i + block] for i in range(0, len(a), block)]
     order = rng.permutation(len(blocks))
     return np.concatenate([blocks[i] for i in order])
@@ -295,7 +305,8 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
     nets = EvalNets.load(eval_dir)
 
     # Speech-driven metrics on the held-out BEAT2 segment.
-    wave, sr = librosa.load(str(data_root / "beat2" / "2_scott_0_1_1.wav"), sr=16000)
+    wave, rate = librosa.load(str(beat2_take(data_root, ".wav")), sr=16000)
+    sr = int(rate)  # librosa types the rate int | float; asked for sr=16000 it is that int
     cut = round(train_part.frames / FPS * sr)
     held_wave = wave[cut : cut + int(held.frames / FPS * sr)]
     onsets = librosa.onset.onset_detect(y=held_wave, sr=sr, units="time")
@@ -307,10 +318,12 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
     n = held.frames
     steps = steps or gen.cfg.sample_steps
 
-    def sample(audio: Array | None, seed: int) -> Array:
+    def sample(audio: NDArray[np.float32] | None, seed: int) -> Array:
         feats = gen.sample_features(Conditions(audio, text, None, 0.0), n, None, steps, np.random.default_rng(seed))
         return gen.normalizer.decode(feats.astype(np.float64))
 
+    if held.audio is None:  # speech_clip computes every speech take's audio features
+        raise ValueError(f"{held.name} has no speech features")
     pool = [c.motion.astype(np.float64) for c in styled_train] + [train_part.motion.astype(np.float64)]
     pool = [m for m in pool if len(m) >= n] or pool
     # Speech metrics get more samples than the rest: one sample's energy-speed correlation over
@@ -370,14 +383,14 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
         "per_prompt": style_rows,
     }
     amplitude_rows = {}
-    for prompt in ("excited", "active", "happy", "tired", "sad", "tired and sad", None):
-        style = enc.embed([prompt])[0] if prompt else None
+    for amplitude_prompt in ("excited", "active", "happy", "tired", "sad", "tired and sad", None):
+        style = enc.embed([amplitude_prompt])[0] if amplitude_prompt else None
         for with_speech in (False, True):
             runs = [gen.normalizer.decode(gen.sample_features(
                 Conditions(held.audio if with_speech else None, text if with_speech else None, style, 0.0),
                 n if with_speech else 120, None, steps, np.random.default_rng(200 + s)).astype(np.float64)) for s in range(seeds)]
             stats = np.array([wrist_stats(_positions(f)) for f in runs])
-            amplitude_rows[f"{prompt or '(none)'}{' +speech' if with_speech else ''}"] = {
+            amplitude_rows[f"{amplitude_prompt or '(none)'}{' +speech' if with_speech else ''}"] = {
                 "wrist_speed_cm_s": float(stats[:, 0].mean()), "wrist_amplitude_cm": float(stats[:, 1].mean())}
     report["style_wrists"] = amplitude_rows
     return report

@@ -14,6 +14,7 @@ from gesticulate.importers.catalog import Take, find_takes
 from gesticulate.importers.retarget import Retargeter, SourcePose, bone_direction_fidelity
 from gesticulate.importers.smplx import load_smplx_npz
 from gesticulate.motion.motion import Motion
+from gesticulate.paths import BEAT2_TAKE
 
 
 @dataclass(frozen=True)
@@ -102,6 +103,6 @@ def run(data_root: Path, images: Path | None = None) -> str:
     text = report(results, time.perf_counter() - start)
     if images is not None:
         by_id = {t.id: t for t in find_takes(data_root)}
-        wanted = ["bandai-dataset-1_bye_happy_001", "bandai-dataset-2_wave-both-hands_active_001", "beat2-2_scott_0_1_1"]
+        wanted = ["bandai-dataset-1_bye_happy_001", "bandai-dataset-2_wave-both-hands_active_001", f"beat2-{BEAT2_TAKE}"]
         draw_side_by_side([by_id[w] for w in wanted if w in by_id], images / "retarget_front.png")
     return text

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gesticulate.constants import FPS
 from gesticulate.importers.bandai import import_bandai, parse_take_name
 from gesticulate.importers.smplx import import_smplx_npz
 from gesticulate.motion.motion import Motion
@@ -34,7 +35,7 @@ class Take:
 
 def _bvh_header(path: Path) -> tuple[int, float]:
     """Frame count and rate from the MOTION header, without parsing the frames."""
-    frames, fps = 0, 30.0
+    frames, fps = 0, FPS
     with path.open(encoding="utf-8", errors="replace") as f:
         for line in f:
             if line.startswith("Frames:"):
@@ -58,6 +59,6 @@ def find_takes(data_root: Path) -> list[Take]:
     for path in sorted(beat2.glob("*.npz")) if beat2.is_dir() else []:
         with np.load(path, mmap_mode="r") as data:
             frames = int(data["poses"].shape[0]) if "poses" in data else 0
-            fps = float(data["mocap_frame_rate"]) if "mocap_frame_rate" in data else 30.0
+            fps = float(data["mocap_frame_rate"]) if "mocap_frame_rate" in data else FPS
         takes.append(Take(f"beat2-{path.stem}", "beat2", path.stem, "speech", path, frames, fps))
     return takes

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from gesticulate.constants import FPS
 from gesticulate.motion.kinematics import forward_kinematics, local_from_global
 from gesticulate.motion.motion import Motion, resample
 from gesticulate.motion.rotations import (
@@ -76,7 +77,7 @@ class Retargeter:
         root_src = self.source_of(0)
         root = pose.positions[:, root_src] * self.scale
         motion = ground_and_centre(Motion(self.target, _snap_fps(pose.fps), root, local, {"name": name}))
-        return resample(motion, 30.0)
+        return resample(motion, FPS)
 
     def source_of(self, target_joint: int) -> int:
         for t, s in self.pairs:

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gesticulate.constants import FPS
 from gesticulate.formats.bvh import read_bvh
 from gesticulate.importers.retarget import Retargeter, SourcePose, calibrate
 from gesticulate.motion.hands import relaxed_hands
@@ -98,7 +99,7 @@ def smplx_source_pose(skeleton: Skeleton, poses: np.ndarray, trans: np.ndarray, 
 def _calibrated(reference: str) -> tuple[Skeleton, Retargeter]:
     src = smplx_skeleton_from_bvh(reference)
     target = canonical_skeleton()
-    rest = SourcePose(src, 30.0, src.rest_positions()[None], np.tile([0.0, 0.0, 0.0, 1.0], (1, src.num_joints, 1)))
+    rest = SourcePose(src, FPS, src.rest_positions()[None], np.tile([0.0, 0.0, 0.0, 1.0], (1, src.num_joints, 1)))
     # Both rigs have world-aligned rest frames: the correction is the swing between the
     # two rest bone directions, with no twist to guess.
     rt = calibrate(target, src, JOINT_MAP, rest, unmapped_local=relaxed_hands(target), twist_from_body=False)
@@ -114,7 +115,7 @@ def load_smplx_npz(path: str | Path, reference_bvh: str | Path | None = None) ->
             raise ValueError(f"{path.name} is not an SMPL-X motion npz (needs 'poses' and 'trans')")
         poses = np.asarray(data["poses"], dtype=np.float64)
         trans = np.asarray(data["trans"], dtype=np.float64)
-        fps = float(data["mocap_frame_rate"]) if "mocap_frame_rate" in data else 30.0
+        fps = float(data["mocap_frame_rate"]) if "mocap_frame_rate" in data else FPS
     if poses.ndim != 2 or poses.shape[1] < 3 * 55 or trans.shape != (poses.shape[0], 3):
         raise ValueError(f"{path.name}: poses must be (T, 165) and trans (T, 3)")
     return smplx_source_pose(src, poses, trans, fps), rt

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from gesticulate.constants import FPS
 from gesticulate.motion.kinematics import forward_kinematics
 from gesticulate.motion.rotations import quat_continuous, quat_normalize, quat_slerp
 from gesticulate.skeleton import Skeleton
@@ -56,7 +57,7 @@ class Motion:
         )
 
 
-def resample(motion: Motion, fps: float = 30.0) -> Motion:
+def resample(motion: Motion, fps: float = FPS) -> Motion:
     """Resample to ``fps``: slerp between the two nearest frames, lerp for the root.
 
     The result covers the same time span: frame ``i`` is at ``i / fps`` seconds.

@@ -21,9 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from gesticulate.paths import default_data_root
-
-BEAT2_TAKE = "beat2/2_scott_0_1_1"
+from gesticulate.paths import beat2_take, default_data_root
 
 
 def _write_wav(path: Path, samples: np.ndarray, rate: int) -> None:
@@ -71,11 +69,10 @@ def run_bench(speech: Path | None = None, long_minutes: float = 10.0, threads: i
 
     transcript = None
     if speech is None:
-        base = default_data_root() / BEAT2_TAKE
-        speech = base.with_suffix(".wav")
+        speech = beat2_take(default_data_root(), ".wav")
         if not speech.is_file():
             raise FileNotFoundError(f"no speech given and {speech} is missing (set GESTICULATE_DATA or pass a file)")
-        transcript = " ".join(w.text for w in read_textgrid(base.with_suffix(".TextGrid")))
+        transcript = " ".join(w.text for w in read_textgrid(beat2_take(default_data_root(), ".TextGrid")))
     report: dict[str, Any] = {"speech": str(speech), "threads": threads, "cpus": _cpus()}
     report["recognised"] = _in_subprocess(speech, None, threads)
     if transcript:

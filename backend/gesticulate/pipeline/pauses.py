@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from gesticulate.diffusion.sampler import nearest_marked
+from gesticulate.motion.filters import moving_average, nearest_marked
 
 SETTLE_S = 0.6  # from a word's edge (already padded by conditions.SPEECH_PAD_S) to full rest
 SLOW_S = 1.0  # width of the moving average that keeps the slow drift (applied twice)
@@ -24,14 +24,6 @@ def rest_weights(speaking: NDArray[np.bool_], fps: float, settle_s: float = SETT
         return np.ones(len(speaking))
     distance = np.abs(np.arange(len(speaking)) - nearest_marked(speaking)) / fps
     return np.clip(distance / settle_s, 0.0, 1.0)
-
-
-def moving_average(x: NDArray, width: int) -> NDArray:
-    """Centred mean over ``width`` frames along axis 0, edges held; O(T D) whatever the width."""
-    half = width // 2
-    padded = np.concatenate([np.repeat(x[:1], half + 1, axis=0), x, np.repeat(x[-1:], half, axis=0)])
-    csum = np.cumsum(padded, axis=0, dtype=np.float64)
-    return (csum[2 * half + 1 :] - csum[: -2 * half - 1]) / (2 * half + 1)
 
 
 def settle_pauses(

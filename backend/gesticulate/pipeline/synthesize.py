@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -18,23 +18,24 @@ import numpy as np
 
 from gesticulate.audio.decode import DEFAULT_SAMPLE_RATE, DecodedAudio, decode_audio
 from gesticulate.audio.features import audio_features
-from gesticulate.diffusion.representation import features_to_motion, motion_to_features
-from gesticulate.diffusion.sampler import GAMMA_MIN, Generator
+from gesticulate.blending.clips import held_mask
+from gesticulate.blending.seams import SeamConfig, join_seams
+from gesticulate.constants import FPS, GAMMA_RANGE
+from gesticulate.diffusion.sampler import Generator
 from gesticulate.formats.bvh import format_bvh
 from gesticulate.formats.motion_json import motion_to_json
 from gesticulate.library.store import GestureLibrary, load_library
 from gesticulate.motion.motion import Motion, resample
 from gesticulate.paths import MODELS_DIR
-from gesticulate.pipeline.compose import ComposeConfig, compose, place_clips
+from gesticulate.pipeline.compose import generate_around, place_clips
 from gesticulate.pipeline.conditions import build_conditions, speech_frames
+from gesticulate.pipeline.pauses import settle_pauses
 from gesticulate.retrieval.inference import Placement, Retriever
-from gesticulate.skeleton import canonical_skeleton
 from gesticulate.text.encoder import TextEncoder
 from gesticulate.transcript.align import align
 from gesticulate.transcript.recognize import RecognizerConfig, recognize
 from gesticulate.transcript.words import Word, normalize_word
 
-FPS = 30.0
 STAGES = ("decode", "transcribe", "retrieve", "generate", "blend")
 # Rough share of the run time per stage, so that one progress fraction can cover the whole job.
 STAGE_WEIGHTS = {"decode": 0.03, "transcribe": 0.37, "retrieve": 0.1, "generate": 0.42, "blend": 0.08}
@@ -62,13 +63,24 @@ class SynthesisRequest:
     steps: int | None = None  # DDIM steps; None: the model's default
 
     def checked(self) -> SynthesisRequest:
-        if self.gamma is not None and not (GAMMA_MIN <= self.gamma <= 1.0 and np.isfinite(self.gamma)):
-            raise SynthesisError(f"gamma must lie in [{GAMMA_MIN:g}, 1], got {self.gamma}")
+        lo, hi = GAMMA_RANGE
+        if self.gamma is not None and not (lo <= self.gamma <= hi and np.isfinite(self.gamma)):
+            raise SynthesisError(f"gamma must lie in [{lo:g}, {hi:g}], got {self.gamma}")
         if self.steps is not None and not 1 <= self.steps <= 200:
             raise SynthesisError(f"steps must lie in 1..200, got {self.steps}")
         style = " ".join(self.style.split())[:MAX_STYLE_CHARS]
         transcript = self.transcript if self.transcript and self.transcript.strip() else None
         return SynthesisRequest(style, transcript, self.gamma, int(self.seed), self.seed_pose, self.steps)
+
+    def to_message(self) -> dict[str, Any]:
+        """The request as plain JSON values (to another process); a seed pose does not travel."""
+        if self.seed_pose is not None:
+            raise ValueError("a request with a seed pose cannot be sent as a message")
+        return {k: v for k, v in asdict(self).items() if k != "seed_pose"}
+
+    @classmethod
+    def from_message(cls, message: dict[str, Any]) -> SynthesisRequest:
+        return cls(**message)
 
 
 @dataclass
@@ -103,14 +115,14 @@ class Synthesizer:
     library: GestureLibrary
     encoder: TextEncoder
     threads: int = 2
-    compose_config: ComposeConfig = field(default_factory=ComposeConfig)
+    seams: SeamConfig = field(default_factory=SeamConfig)
 
     @classmethod
     def load(cls, models_dir: Path = MODELS_DIR, threads: int = 2) -> Synthesizer:
         from gesticulate.text.encoder import default_encoder
 
         encoder = default_encoder(str(models_dir / "text"))
-        generator = Generator.load(models_dir / "generator", threads=threads, encoder=encoder)
+        generator = Generator.load(models_dir / "generator", threads=threads)
         retriever = Retriever(models_dir / "retrieval", threads=1, encoder=encoder)
         # librosa's first call imports and compiles (numba) for ~7 s: pay it here, not in the first take.
         audio_features(np.zeros(DEFAULT_SAMPLE_RATE, np.float32), DEFAULT_SAMPLE_RATE, FPS)
@@ -129,6 +141,7 @@ class Synthesizer:
         self, audio: DecodedAudio, request: SynthesisRequest, progress: Progress | None = None,
         timings: dict[str, float] | None = None,
     ) -> SynthesisResult:
+        """The stages in order, each timed: transcribe, retrieve, generate, blend (join seams, settle pauses)."""
         if audio.sample_rate != DEFAULT_SAMPLE_RATE:
             raise SynthesisError(f"expected {DEFAULT_SAMPLE_RATE} Hz audio, got {audio.sample_rate} Hz")
         req = request.checked()
@@ -142,44 +155,33 @@ class Synthesizer:
             words_job = pool.submit(self.transcribe, audio, req.transcript)
             feats = audio_features(audio.samples, audio.sample_rate, FPS, n_frames)
             words = words_job.result()
-        timings["transcribe"] = _lap(clock)
-        clock = time.perf_counter()
+        clock = _lap(timings, "transcribe", clock)
         _report(progress, "transcribe", 1.0)
 
         placements = self.retriever.retrieve_features(words, feats) if words else []
-        timings["retrieve"] = _lap(clock)
-        clock = time.perf_counter()
+        clock = _lap(timings, "retrieve", clock)
         _report(progress, "retrieve", 1.0)
 
         cond, choice = build_conditions(feats, words, req.style, req.gamma, self.encoder, FPS)
-        clips = place_clips(placements, self.library, self.generator, n_frames, self.compose_config.fade, FPS)
-        seed = self._seed_features(req.seed_pose)
+        clips = place_clips(placements, self.library, self.generator, n_frames, self.seams.fade)
+        seed = self.generator.seed_features(req.seed_pose)
         rng = np.random.default_rng(req.seed)
         steps = req.steps or self.generator.cfg.sample_steps
-        generated_at: list[float] = []
+        generated = generate_around(self.generator, cond, clips, n_frames, seed, steps, rng,
+                                    lambda f: _report(progress, "generate", f))
+        clock = _lap(timings, "generate", clock)
 
-        def on_generate(f: float) -> None:
-            if f >= 1.0:
-                generated_at.append(time.perf_counter())
-            _report(progress, "generate", f)
-
-        def on_blend(f: float) -> None:
-            _report(progress, "blend", f)
-
-        feats_out = compose(self.generator, cond, n_frames, clips, seed, steps, rng, self.compose_config, on_generate, on_blend,
-                            speech_frames(words, n_frames, FPS), FPS)
-        raw = self.generator.normalizer.decode(feats_out.astype(np.float64))
-        start_xz = np.zeros(2) if req.seed_pose is None else resample(req.seed_pose, FPS).root_positions[-1, [0, 2]]
+        joined = join_seams(self.generator, cond, generated, clips, seed, rng, self.seams)
+        settled = settle_pauses(joined, speech_frames(words, n_frames, FPS), held_mask(clips, n_frames), FPS)
+        start_xz = None if req.seed_pose is None else resample(req.seed_pose, FPS).root_positions[-1, [0, 2]]
         meta = {
             "generator": "diffusion+retrieval", "style_prompt": req.style, "inverted_prompt": choice.inverted_prompt,
-            "seed": req.seed,
-            "steps": steps, "transcript": "aligned" if req.transcript else "recognised",
+            "seed": req.seed, "steps": steps, "transcript": "aligned" if req.transcript else "recognised",
             "audio_seconds": round(audio.duration, 3),
         }
-        motion = features_to_motion(raw, canonical_skeleton(), FPS, start_xz, meta)
-        end = generated_at[0] if generated_at else time.perf_counter()
-        timings["generate"] = round(end - clock, 4)
-        timings["blend"] = _lap(end)
+        motion = self.generator.decode_motion(settled, start_xz, meta)
+        _lap(timings, "blend", clock)
+        _report(progress, "blend", 1.0)
         kept = [c.placement for c in clips]
         return SynthesisResult(motion, words, kept, choice.gamma, choice.inverted_prompt, timings, audio, req)
 
@@ -190,27 +192,17 @@ class Synthesizer:
             words = recognize(audio.samples, audio.sample_rate, RecognizerConfig(workers=self.threads))
         return [w for w in words if normalize_word(w.text)]
 
-    def _seed_features(self, seed_pose: Motion | None) -> np.ndarray:
-        s = self.generator.cfg.seed_frames
-        norm = self.generator.normalizer
-        if seed_pose is None:
-            # The mean pose of the training motion, held still: a neutral start any take can leave.
-            raw = np.repeat(norm.mean[None], s, axis=0)
-            raw[:, :2] = 0.0
-        else:
-            raw = motion_to_features(resample(seed_pose, FPS))[-s:]
-            if len(raw) < s:
-                raw = np.concatenate([np.repeat(raw[:1], s - len(raw), axis=0), raw])
-        return norm.encode(raw).astype(np.float32)
-
 
 def frames_for(n_samples: int, rate: int, fps: float = FPS) -> int:
     """Frames that cover the audio: frame i is shown from i / fps, so the last one starts before the audio ends."""
     return max(1, int(np.ceil(n_samples * fps / rate - 1e-6)))
 
 
-def _lap(clock: float) -> float:
-    return round(time.perf_counter() - clock, 4)
+def _lap(timings: dict[str, float], stage: str, clock: float) -> float:
+    """Record the time since ``clock`` as ``stage``'s and return the new clock."""
+    now = time.perf_counter()
+    timings[stage] = round(now - clock, 4)
+    return now
 
 
 def _report(progress: Progress | None, stage: str, fraction: float) -> None:

@@ -8,8 +8,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesticulate.audio.features import normalize
+from gesticulate.constants import FPS
 from gesticulate.retrieval.augment import AugmentConfig, augment_speech, stretch_index, take
-from gesticulate.retrieval.data import FPS, RetrievalData, frame_text, spread_words
+from gesticulate.retrieval.data import RetrievalData, spread_words
+from gesticulate.text.frames import frame_word_vectors
 from gesticulate.transcript.words import Word
 
 
@@ -92,7 +94,7 @@ def sample(
             if word_drop > 0:
                 vecs = vecs * (rng.random(len(vecs)) >= word_drop)[:, None]  # stands in for ASR misses
     ws = [Word(w.text, w.start / scale, w.end / scale) for w in ws]
-    t = frame_text(ws, vecs, len(a), FPS) if len(vecs) else np.zeros((len(a), 384), np.float32)
+    t = frame_word_vectors(ws, vecs, len(a), FPS) if len(vecs) else np.zeros((len(a), 384), np.float32)
     a = normalize(a)
     if crop is not None and len(a) > crop:
         s = int(rng.integers(0, len(a) - crop + 1)) if rng is not None else (len(a) - crop) // 2

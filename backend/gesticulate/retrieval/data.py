@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from gesticulate.constants import FPS
 from gesticulate.library.speech import VOICES
 from gesticulate.motion.motion import Motion
 from gesticulate.paths import REPO_ROOT
@@ -36,7 +37,6 @@ TRAIN_VOICES = VOICES[:3]
 TEST_VOICE = VOICES[3]
 TEST_FRACTION = 0.25
 NOISE_SNR_DB = 10.0
-FPS = 30.0
 
 
 @dataclass(frozen=True)
@@ -313,15 +313,6 @@ def load(folder: Path = BUILD_DIR) -> RetrievalData:
         unit_ids=unit_ids, unit_types=[u["type"] for u in meta["units"]],
         unit_keywords=[tuple(u["keywords"]) for u in meta["units"]], alt_texts=alt_texts, alt_emb=alt_emb, alt_vecs=alt_vecs,
     )
-
-
-def frame_text(words: list[Word], vectors: NDArray, n_frames: int, fps: float = FPS) -> NDArray[np.float32]:
-    """(n_frames, 384): the vector of the word spoken at each frame's time, zero in silence."""
-    out = np.zeros((n_frames, vectors.shape[1] if vectors.ndim == 2 else 384), dtype=np.float32)
-    t = np.arange(n_frames) / fps
-    for w, v in zip(words, vectors, strict=False):
-        out[(t >= w.start) & (t < w.end)] = v
-    return out
 
 
 if __name__ == "__main__":

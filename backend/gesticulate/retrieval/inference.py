@@ -19,11 +19,13 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from gesticulate.retrieval.data import FPS, frame_text
+from gesticulate.constants import FPS
+from gesticulate.paths import MODELS_DIR
 from gesticulate.text.encoder import TextEncoder
+from gesticulate.text.frames import frame_word_vectors
 from gesticulate.transcript.words import Word, normalize_word
 
-DEFAULT_DIR = Path(__file__).resolve().parents[3] / "models" / "retrieval"
+DEFAULT_DIR = MODELS_DIR / "retrieval"
 WINDOW_WORDS = (3, 5, 7)
 TAIL_S = 0.3  # audio kept after the window's last word (training clips end in a short silence)
 
@@ -129,7 +131,7 @@ class Retriever:
         toks = [normalize_word(w.text) for w in words]
         sent, vecs = self.text.embed_with_words(toks)
         local = [Word(t, w.start - f0 / FPS, w.end - f0 / FPS) for t, w in zip(toks, words, strict=True)]
-        text = frame_text(local, vecs, len(audio))
+        text = frame_word_vectors(local, vecs, len(audio), FPS)
         frames, seg = self.speech.encode(normalize(audio), text, sent)
         return frames, seg, f0
 

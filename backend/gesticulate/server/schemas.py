@@ -6,7 +6,8 @@ from typing import Literal
 
 from pydantic import BaseModel
 
-from gesticulate.server.uploads import GAMMA_RANGE, MAX_SEED
+from gesticulate.constants import GAMMA_RANGE
+from gesticulate.server.uploads import MAX_SEED
 
 TakeStatus = Literal["queued", "running", "done", "failed"]
 

@@ -85,6 +85,15 @@ def write_take_files(folder: Path, motion_doc: dict[str, Any], bvh_text: str) ->
     write_atomic(folder / BVH_FILE, lambda p: p.write_text(bvh_text))
 
 
+def read_wav(path: Path) -> tuple[np.ndarray, int]:
+    """The samples (float32 in [-1, 1]) and rate of a WAV this module wrote: the saved, already decoded upload."""
+    with wave.open(str(path), "rb") as w:
+        if w.getnchannels() != 1 or w.getsampwidth() != 2:
+            raise ValueError(f"{path} is not the store's mono 16-bit WAV")
+        pcm = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2")
+        return (pcm.astype(np.float32) / 32767.0), w.getframerate()
+
+
 class TakeStore:
     """The records and files of every take under ``home``; safe to use from several threads."""
 

@@ -28,10 +28,11 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
-from gesticulate.audio.decode import AudioDecodeError, decode_audio
-from gesticulate.pipeline import SynthesisError, SynthesisRequest, Synthesizer
+from gesticulate.audio.decode import AudioDecodeError, DecodedAudio
+from gesticulate.pipeline import SynthesisError, Synthesizer
+from gesticulate.server.jobs import TakeJob
 from gesticulate.server.models import ModelLoadError, load_synthesizer, warm_up
-from gesticulate.server.store import AUDIO_FILE, write_take_files
+from gesticulate.server.store import AUDIO_FILE, read_wav, write_take_files
 
 log = logging.getLogger("gesticulate.server")
 INTERNAL_ERROR = "the take could not be made (an internal error; see the server log)"
@@ -65,13 +66,13 @@ class SynthProcess:
         if message["type"] == "error":
             raise ModelLoadError(message["message"])
 
-    def run(self, job: dict[str, Any], progress: Callable[[str, float], None]) -> dict[str, Any]:
+    def run(self, job: TakeJob, progress: Callable[[str, float], None]) -> dict[str, Any]:
         """Make one take; returns its `done` or `failed` message (a crashed process is restarted)."""
         if self._proc is None or self._proc.poll() is not None:
             self._restart()
         assert self._proc is not None and self._proc.stdin is not None
         try:
-            self._proc.stdin.write(json.dumps(job) + "\n")
+            self._proc.stdin.write(json.dumps(job.to_message()) + "\n")
             self._proc.stdin.flush()
         except OSError:
             self._restart()
@@ -81,7 +82,7 @@ class SynthProcess:
                 return message
             progress(message["stage"], float(message["fraction"]))
         if not self._stopped:
-            log.error("synthesis process %s stopped (status %s) during take %s", self.pid, self._proc.wait(), job["take"])
+            log.error("synthesis process %s stopped (status %s) during take %s", self.pid, self._proc.wait(), job.take_id)
             self._restart()
         return {"type": "failed", "error": CRASHED}
 
@@ -141,18 +142,24 @@ def _die_with_parent(parent: int) -> None:
         os._exit(0)  # the server died before the line above
 
 
-def make_take(synth: Synthesizer, job: dict[str, Any], send: Callable[[dict[str, Any]], None]) -> dict[str, Any]:
-    folder = Path(job["folder"])
-    request = SynthesisRequest(job["style"], job["transcript"], job["gamma"], job["seed"])
+def saved_audio(folder: Path, max_seconds: float) -> DecodedAudio:
+    """The take's speech as the server saved it after decoding the upload (no second decode)."""
+    samples, rate = read_wav(folder / AUDIO_FILE)
+    if len(samples) > max_seconds * rate:
+        raise AudioDecodeError(f"the audio is longer than {max_seconds:g} s")
+    return DecodedAudio(samples, rate, "wav", "pcm_s16le", rate, 1)
+
+
+def make_take(synth: Synthesizer, job: TakeJob, send: Callable[[dict[str, Any]], None]) -> dict[str, Any]:
     try:
-        audio = decode_audio(folder / AUDIO_FILE, max_seconds=job["max_seconds"])
-        result = synth.synthesize(audio, request, lambda s, f: send({"type": "progress", "stage": s, "fraction": f}),
-                                  job["timings"])
+        audio = saved_audio(job.folder, job.max_seconds)
+        result = synth.synthesize(audio, job.request, lambda s, f: send({"type": "progress", "stage": s, "fraction": f}),
+                                  job.timings)
         send({"type": "progress", "stage": "save", "fraction": 0.0})
         t0 = time.perf_counter()
         doc = result.document()
-        doc["meta"] = {**doc.get("meta", {}), "take": job["take"]}
-        write_take_files(folder, doc, result.bvh())
+        doc["meta"] = {**doc.get("meta", {}), "take": job.take_id}
+        write_take_files(job.folder, doc, result.bvh())
         timings = {**result.timings, "save": round(time.perf_counter() - t0, 4)}
         fields = {"frames": result.motion.num_frames, "fps": result.motion.fps, "gamma": result.gamma,
                   "inverted_prompt": result.inverted_prompt, "style": result.request.style, "words": len(result.words),
@@ -185,7 +192,7 @@ def main(argv: list[str]) -> int:
         return 2
     send({"type": "ready"})
     for line in sys.stdin:
-        send(make_take(synth, json.loads(line), send))
+        send(make_take(synth, TakeJob.from_message(json.loads(line)), send))
     return 0
 
 

@@ -15,10 +15,9 @@ from starlette.datastructures import UploadFile
 from starlette.formparsers import MultiPartException, MultiPartParser
 from starlette.requests import ClientDisconnect, Request
 
-from gesticulate.diffusion.sampler import GAMMA_MIN
+from gesticulate.constants import GAMMA_RANGE
 from gesticulate.server.limits import BodyTooLarge, limited
 
-GAMMA_RANGE = (GAMMA_MIN, 1.0)
 MAX_TRANSCRIPT_CHARS = 20_000
 MAX_SEED = 2**32 - 1
 MAX_FILENAME_CHARS = 120

@@ -17,6 +17,7 @@ from typing import Any
 
 from gesticulate.pipeline import STAGES, SynthesisRequest
 from gesticulate.pipeline.synthesize import overall_fraction as synthesis_fraction
+from gesticulate.server.jobs import TakeJob
 from gesticulate.server.store import TakeStore, utc_now
 from gesticulate.server.synth_process import SynthProcess
 
@@ -45,20 +46,13 @@ class Progress:
 
 
 @dataclass
-class _Job:
-    take_id: str
-    request: SynthesisRequest
-    timings: dict[str, float]
-
-
-@dataclass
 class TakePool:
     store: TakeStore
     processes: list[SynthProcess]
     queue_size: int
     max_seconds: float
     _lock: threading.Condition = field(default_factory=threading.Condition)
-    _queue: deque[_Job] = field(default_factory=deque)
+    _queue: deque[TakeJob] = field(default_factory=deque)
     _live: dict[str, Progress] = field(default_factory=dict)  # every take admitted and not yet finished
     _running: int = 0
     _recent_s: deque[float] = field(default_factory=lambda: deque(maxlen=16))
@@ -103,7 +97,8 @@ class TakePool:
 
     def submit(self, take_id: str, request: SynthesisRequest, timings: dict[str, float]) -> None:
         with self._lock:
-            self._queue.append(_Job(take_id, request, timings))
+            job = TakeJob(take_id, self.store.folder(take_id), request, timings, self.max_seconds + 1.0)
+            self._queue.append(job)
             self._lock.notify()
 
     def cancel_queued(self, take_id: str) -> bool:
@@ -135,7 +130,7 @@ class TakePool:
         for t in self._threads:
             t.join(max(0.0, deadline - time.monotonic()))
 
-    def _next(self) -> _Job | None:
+    def _next(self) -> TakeJob | None:
         with self._lock:
             while not self._queue and not self._stopping:
                 self._lock.wait()
@@ -163,16 +158,11 @@ class TakePool:
             if p is not None:
                 p.stage, p.stage_fraction, p.fraction = stage, fraction, overall_fraction(stage, fraction)
 
-    def _make(self, proc: SynthProcess, job: _Job) -> None:
+    def _make(self, proc: SynthProcess, job: TakeJob) -> None:
         take_id = job.take_id
         if self.store.update(take_id, status="running", stage="transcribe") is None:
             return
-        r = job.request
-        message = proc.run(
-            {"take": take_id, "folder": str(self.store.folder(take_id)), "style": r.style, "transcript": r.transcript,
-             "gamma": r.gamma, "seed": r.seed, "timings": job.timings, "max_seconds": self.max_seconds + 1.0},
-            lambda stage, fraction: self._report(take_id, stage, fraction),
-        )
+        message = proc.run(job, lambda stage, fraction: self._report(take_id, stage, fraction))
         with self._lock:
             if self._stopping:
                 return  # shut down mid-take: left `running`, failed with a message at the next start-up

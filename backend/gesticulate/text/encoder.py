@@ -14,7 +14,9 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-DEFAULT_DIR = Path(__file__).resolve().parents[3] / "models" / "text"
+from gesticulate.paths import MODELS_DIR
+
+DEFAULT_DIR = MODELS_DIR / "text"
 EMBED_DIM = 384
 MAX_TOKENS = 256  # the length the sentence model was trained on
 Array = NDArray[np.float32]

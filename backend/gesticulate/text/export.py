@@ -9,7 +9,9 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-DEFAULT_DIR = Path(__file__).resolve().parents[3] / "models" / "text"
+from gesticulate.paths import MODELS_DIR
+
+DEFAULT_DIR = MODELS_DIR / "text"
 ONNX_NAME = "minilm-l6-v2.onnx"
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesticulate.audio.features import audio_features, normalize
+from gesticulate.constants import FPS
 from gesticulate.diffusion.representation import motion_to_features
 from gesticulate.importers.catalog import Take, find_takes
 from gesticulate.motion.motion import Motion, mirror, resample
@@ -23,7 +24,6 @@ from gesticulate.text.encoder import TextEncoder
 from gesticulate.text.frames import Word, frame_text_features
 from gesticulate.transcript.textgrid import read_textgrid
 
-FPS = 30.0
 # Bandai contents that are gestures one makes while talking; locomotion, fighting and dance
 # takes are left out so that the generator does not walk off or punch while speaking.
 CONVERSATIONAL = frozenset(

@@ -22,8 +22,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesticulate.audio.features import N_MELS, SAMPLE_RATE, audio_features, normalize
-from gesticulate.diffusion.sampler import smooth_in_time
-from gesticulate.training.data import FPS, Clip, read_wave
+from gesticulate.constants import FPS
+from gesticulate.motion.filters import smooth_in_time
+from gesticulate.training.data import Clip, read_wave
 
 ENERGY, ONSET = N_MELS + 2, N_MELS + 3  # channels of the speech features
 ROOT_STEPS = 2  # motion features start with the root's per-frame x and z steps (motion_to_features)

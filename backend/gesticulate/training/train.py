@@ -18,12 +18,12 @@ import numpy as np
 from gesticulate.diffusion.config import GeneratorConfig
 from gesticulate.diffusion.representation import MotionBasis, Normalizer
 from gesticulate.diffusion.scheduler import DDIMScheduler
+from gesticulate.paths import BUILD_DIR, MODELS_DIR, REPO_ROOT
 from gesticulate.training.data import Clip, load_bandai_clips, load_beat2_folder, load_beat_folder, mirrored, split_clip
 from gesticulate.training.pairing import PairedSpeech
 
-REPO = Path(__file__).resolve().parents[3]
-DEFAULT_OUT = REPO / "models" / "generator"
-DEFAULT_CHECKPOINT_DIR = REPO / "build" / "generator"
+DEFAULT_OUT = MODELS_DIR / "generator"
+DEFAULT_CHECKPOINT_DIR = BUILD_DIR / "generator"
 
 
 @dataclass
@@ -212,7 +212,7 @@ def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
 
 
 def _relative(path: str) -> str:
-    return os.path.relpath(Path(path).resolve(), REPO) if path else path
+    return os.path.relpath(Path(path).resolve(), REPO_ROOT) if path else path
 
 
 def repo_relative(tc: TrainConfig) -> dict:

@@ -1,0 +1,57 @@
+"""A retrieved unit's frames on the timeline, and the frames the generator must hold fixed.
+
+Only a clip's *core* (all but its cross-faded ends) is known to the generator: the ends are
+where the seams are joined (``blending.seams``), so the generator draws into them freely first.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gesticulate.retrieval.inference import Placement
+
+Array = NDArray[np.float32]
+
+
+@dataclass(frozen=True)
+class Clip:
+    """A unit's normalised features on the timeline: ``features[i]`` is timeline frame ``start + i``."""
+
+    placement: Placement
+    start: int
+    features: Array
+    fade_in: int  # frames cross-faded at the start
+    fade_out: int
+
+    @property
+    def stop(self) -> int:
+        return self.start + len(self.features)
+
+    @property
+    def core(self) -> tuple[int, int]:
+        return self.start + self.fade_in, self.stop - self.fade_out
+
+    @property
+    def third(self) -> int:
+        """Timeline frame of the unit's one-third point (the placement's anchor on its word)."""
+        return self.start + len(self.features) // 3
+
+
+def held_mask(clips: list[Clip], n_frames: int) -> NDArray[np.bool_]:
+    """(T,): the frames of the clips' cores."""
+    mask = np.zeros(n_frames, bool)
+    for c in clips:
+        mask[c.core[0] : c.core[1]] = True
+    return mask
+
+
+def known_frames(clips: list[Clip], n_frames: int, dim: int) -> tuple[Array, NDArray[np.bool_]]:
+    """(T, D) features and (T,) mask of the clips' cores: what generation holds fixed."""
+    known = np.zeros((n_frames, dim), np.float32)
+    for c in clips:
+        a, b = c.core
+        known[a:b] = c.features[a - c.start : b - c.start]
+    return known, held_mask(clips, n_frames)

@@ -1,0 +1,63 @@
+"""The objects routes share, as FastAPI dependencies reading ``app.state`` (set once by ``create_app``).
+
+Routes declare what they need (``store: StoreDep``) instead of closing over it, so each router is
+a plain module and a test can build an app with other objects in its state.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import Depends, Request
+
+from gesticulate.importers.catalog import Take as Sample
+from gesticulate.library.store import GestureLibrary
+from gesticulate.server.limits import RateLimiter
+from gesticulate.server.samples import MotionCache
+from gesticulate.server.settings import Settings
+from gesticulate.server.store import TakeStore
+from gesticulate.server.worker import TakePool
+
+
+def get_settings(request: Request) -> Settings:
+    settings: Settings = request.app.state.settings
+    return settings
+
+
+def get_store(request: Request) -> TakeStore:
+    store: TakeStore = request.app.state.store
+    return store
+
+
+def get_pool(request: Request) -> TakePool:
+    pool: TakePool = request.app.state.pool
+    return pool
+
+
+def get_limiter(request: Request) -> RateLimiter:
+    limiter: RateLimiter = request.app.state.limiter
+    return limiter
+
+
+def get_samples(request: Request) -> dict[str, Sample]:
+    samples: dict[str, Sample] = request.app.state.samples
+    return samples
+
+
+def get_motion_cache(request: Request) -> MotionCache:
+    cache: MotionCache = request.app.state.motion_cache
+    return cache
+
+
+def get_library(request: Request) -> GestureLibrary | None:
+    library: GestureLibrary | None = request.app.state.library
+    return library
+
+
+SettingsDep = Annotated[Settings, Depends(get_settings)]
+StoreDep = Annotated[TakeStore, Depends(get_store)]
+PoolDep = Annotated[TakePool, Depends(get_pool)]
+LimiterDep = Annotated[RateLimiter, Depends(get_limiter)]
+SamplesDep = Annotated[dict[str, Sample], Depends(get_samples)]
+MotionCacheDep = Annotated[MotionCache, Depends(get_motion_cache)]
+LibraryDep = Annotated[GestureLibrary | None, Depends(get_library)]
