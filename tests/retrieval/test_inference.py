@@ -106,3 +106,12 @@ def test_keyword_gate_admits_only_units_whose_keywords_are_spoken(retriever) -> 
     # Nothing spoken that any unit is about: no placement at all.
     feats = np.zeros((90, 44), np.float32)
     assert retriever.retrieve_features(said("the of a in"), feats) == []
+
+
+def test_run_time_retrieval_imports_nothing_of_training() -> None:
+    import subprocess
+    import sys
+
+    code = "import sys, gesticulate.retrieval.inference; print(sorted(m for m in sys.modules if 'retrieval' in m or m == 'torch'))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60)
+    assert done.stdout.strip() == "['gesticulate.retrieval', 'gesticulate.retrieval.inference']"

@@ -48,9 +48,3 @@ def forward_kinematics(
     return pos, glob
 
 
-def bone_directions(skeleton: Skeleton, positions: Array, pairs: list[tuple[int, int]]) -> Array:
-    """Unit vectors from joint ``a`` to joint ``b`` for each pair, ``(..., len(pairs), 3)``."""
-    a = np.array([p[0] for p in pairs])
-    b = np.array([p[1] for p in pairs])
-    d = positions[..., b, :] - positions[..., a, :]
-    return d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-9)

@@ -12,7 +12,6 @@ pocketsphinx transcripts instead of the true text (on the subset transcribed).
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -28,17 +27,6 @@ SEGMENT_TRIALS = 1000
 ASR_FILE = "asr.json"
 HUB_QUERIES = 1200  # training queries the hubness correction is measured on
 HUB_K = 10
-
-
-@dataclass
-class Encoded:
-    """Speech queries (one per held-out item) and motion (one per unit), unit-normalised."""
-
-    items: list[int]
-    q_frames: list[NDArray]
-    q_seg: NDArray
-    m_frames: list[NDArray]
-    m_seg: NDArray
 
 
 def _identity_stats(dim: int) -> MotionStats:
