@@ -1,15 +1,16 @@
 import json
 
 import numpy as np
+import pytest
 
-from gesticulate.library.build import BuildConfig, build, describe, with_mirrors
+from gesticulate.library.build import BuildConfig, build, by_meaning, describe, with_mirrors
 from gesticulate.library.draft import Draft
 from gesticulate.library.store import LIBRARY_DIR, load_library
-from gesticulate.library.texts import swap_sides
+from gesticulate.library.texts import LibraryTexts, TypeText
 from tests.conftest import smooth_motion
 
 
-def test_mirrors_swap_type_side_and_motion(skeleton):
+def test_mirrors_swap_side_and_motion_and_types_go_by_meaning(skeleton):
     m = smooth_motion(skeleton, frames=10)
     drafts = [Draft("WAVE_LEFT_HAND", m, "bandai", "o", "v", "left", True), Draft("BOW", m, "bandai", "o2", "v", "both", False),
               Draft("BEAT", m, "labanotation", "o3", "v", "both", True)]
@@ -19,10 +20,17 @@ def test_mirrors_swap_type_side_and_motion(skeleton):
     twin = out[3]
     assert (twin.type, twin.side, twin.mirrored) == ("WAVE_RIGHT_HAND", "right", True)
     np.testing.assert_allclose(twin.motion.positions()[:, 0, 0], -m.positions()[:, 0, 0])
-    units = describe(out)
-    assert [u.id for u in units] == ["1_WAVE_LEFT_HAND", "2_BOW", "3_BEAT", "4_WAVE_RIGHT_HAND", "5_BEAT"]
-    assert units[3].sentences == tuple(swap_sides(s) for s in units[0].sentences)
-    assert not any("right side" in s for s in units[0].sentences)
+    pool = tuple(f"Sentence {i}." for i in range(8))
+    types = {"HELLO": TypeText("HELLO", "Waves.", ("hello",), ("WAVE_LEFT_HAND", "WAVE_RIGHT_HAND"), pool),
+             "THANKS": TypeText("THANKS", "Bows.", ("thanks",), ("BOW",), pool),
+             "IMPORTANT": TypeText("IMPORTANT", "Beats.", ("key",), ("BEAT",), pool)}
+    texts = LibraryTexts(types, aliases={a: t.name for t in types.values() for a in t.merged})
+    units = describe(by_meaning(out, texts), texts)
+    assert [u.id for u in units] == ["1_HELLO", "2_THANKS", "3_IMPORTANT", "4_HELLO", "5_IMPORTANT"]
+    assert units[3].side == "right" and units[0].side == "left"
+    assert units[0].sentences != units[3].sentences  # the second HELLO unit starts elsewhere in the pool
+    with pytest.raises(KeyError, match="WAVE"):
+        by_meaning([Draft("WAVE", m, "bandai", "o", "v", "left", True)], texts)
 
 
 def test_rebuild_reproduces_the_committed_units(tmp_path, data_root):

@@ -3,9 +3,9 @@ from gesticulate.library.contact_sheet import draw_sheet, frame_positions
 from gesticulate.paths import REPO_ROOT
 
 
-def test_sheet_units_are_24_different_types(library):
+def test_sheet_units_are_48_different_types(library):
     units = contact_sheet_units(library.units)
-    assert len(units) == len(SHEET_TYPES) == 24 == len({u.type for u in units})
+    assert len(units) == len(SHEET_TYPES) == 48 == len({u.type for u in units})
 
 
 def test_draws_a_sheet(tmp_path, library):

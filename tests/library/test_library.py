@@ -9,13 +9,13 @@ import pytest
 from gesticulate.library.quality import FLIP_BOUND_DEG, rotation_steps
 from gesticulate.library.speech import VOICES, espeak_available, espeak_version, synthesise
 from gesticulate.library.store import LIBRARY_DIR, LICENCES
-from gesticulate.library.texts import swap_sides
 
 
 def test_size_and_variety(library):
     types = library.types()
     assert len(library) >= 400
-    assert len(types) >= 80
+    assert len(types) >= 120
+    assert all(sum(u.type == t for u in library.units) >= 2 for t in types)
     assert len(library) / len(types) >= 2.0
     assert set(Counter(u.source for u in library.units)) == {"authored", "labanotation", "bandai"}
     size = sum(p.stat().st_size for p in LIBRARY_DIR.iterdir() if p.name in ("manifest.json", "motions.npz"))
@@ -48,10 +48,11 @@ def test_asymmetric_units_have_mirrored_twins(library):
     # Two-armed or head-only Labanotation scores that are not mirror-symmetric are mirrored too.
     assert any(u.side in ("both", "none") and u.source == "labanotation" for u in library.units if u.mirrored)
     waves = [u for u in library.units if u.mirrored and "wave-left-hand" in u.origin]
-    assert waves and all(u.type == "WAVE_RIGHT_HAND" and u.side == "right" for u in waves)
+    # Mirror images are one type: the hand is chosen at placement.
+    assert waves and all(u.type == "HELLO" and u.side == "right" for u in waves)
     first = waves[0]
     twin = next(u for u in library.units if not u.mirrored and u.origin == first.origin)
-    assert first.sentences == tuple(swap_sides(s) for s in twin.sentences)
+    assert twin.type == first.type and twin.side == "left"
     a, b = library.motion(first.id).positions(), library.motion(twin.id).positions()
     perm = list(library.skeleton.mirror)
     np.testing.assert_allclose(a[:, :, 0], -b[:, perm, 0], atol=0.6)

@@ -47,16 +47,17 @@ VARIANTS = (
     Variant("lower, slower", -8.0, 2.0, 0.75),
 )
 
-_PALM_FORWARD_UP = dict(fingers=(0.0, 1.0, 0.12), palm=(0.0, 0.05, 1.0))
+_UP: Vec = (0.0, 1.0, 0.12)
+_FACING: Vec = (0.0, 0.05, 1.0)
 
 SPECS: tuple[AuthoredSpec, ...] = (
-    AuthoredSpec("FINGERS_ONE", "one", (-21.0, 138.0, 28.0), **_PALM_FORWARD_UP),
-    AuthoredSpec("FINGERS_TWO", "two", (-21.0, 138.0, 28.0), **_PALM_FORWARD_UP),
-    AuthoredSpec("FINGERS_THREE", "three", (-21.0, 138.0, 28.0), **_PALM_FORWARD_UP),
-    AuthoredSpec("FINGERS_FOUR", "four", (-21.0, 138.0, 28.0), **_PALM_FORWARD_UP),
-    AuthoredSpec("FINGERS_FIVE", "five", (-21.0, 138.0, 28.0), **_PALM_FORWARD_UP),
-    AuthoredSpec("VICTORY", "victory", (-23.0, 142.0, 26.0), **_PALM_FORWARD_UP),
-    AuthoredSpec("OK_SIGN", "ok", (-21.0, 136.0, 28.0), **_PALM_FORWARD_UP),
+    AuthoredSpec("FINGERS_ONE", "one", (-21.0, 138.0, 28.0), fingers=_UP, palm=_FACING),
+    AuthoredSpec("FINGERS_TWO", "two", (-21.0, 138.0, 28.0), fingers=_UP, palm=_FACING),
+    AuthoredSpec("FINGERS_THREE", "three", (-21.0, 138.0, 28.0), fingers=_UP, palm=_FACING),
+    AuthoredSpec("FINGERS_FOUR", "four", (-21.0, 138.0, 28.0), fingers=_UP, palm=_FACING),
+    AuthoredSpec("FINGERS_FIVE", "five", (-21.0, 138.0, 28.0), fingers=_UP, palm=_FACING),
+    AuthoredSpec("VICTORY", "victory", (-23.0, 142.0, 26.0), fingers=_UP, palm=_FACING),
+    AuthoredSpec("OK_SIGN", "ok", (-21.0, 136.0, 28.0), fingers=_UP, palm=_FACING),
     AuthoredSpec("THUMBS_UP", "thumb_up", (-18.0, 120.0, 34.0), fingers=(0.1, 0.0, 1.0), palm=(1.0, 0.0, 0.0)),
     AuthoredSpec("THUMBS_DOWN", "thumb_up", (-18.0, 118.0, 34.0), fingers=(0.1, 0.0, 1.0), palm=(-1.0, 0.0, 0.0),
                  beat=(0.0, -2.5, 0.0)),

@@ -19,7 +19,11 @@ def _build(args: argparse.Namespace) -> int:
 
     out = Path(args.out) if args.out else LIBRARY_DIR
     audio = None if args.no_speech else Path(args.audio) if args.audio else DEFAULT_AUDIO
-    result = build(BuildConfig(Path(args.data), out_dir=out, audio_dir=audio))
+    try:
+        result = build(BuildConfig(Path(args.data), out_dir=out, audio_dir=audio))
+    except ValueError as err:  # the texts break their rules: say which, no trace
+        print(f"gesticulate: {err}", file=sys.stderr)
+        return 2
     units = result["units"]
     counts = Counter(u.source for u in units)
     types = {u.type for u in units}
@@ -38,7 +42,7 @@ def _build(args: argparse.Namespace) -> int:
 
         lib = load_library(out)
         sheet = Path(args.sheet) if args.sheet else DEFAULT_SHEET
-        draw_sheet([(u.id, lib.motion(u.id)) for u in contact_sheet_units(lib.units)], sheet)
+        draw_sheet([(u.id, lib.motion(u.id)) for u in contact_sheet_units(lib.units)], sheet, columns=6)
         print(f"contact sheet: {sheet}")
     return 0
 

@@ -58,9 +58,51 @@ PINCH = HandShape(
     thumb_opposition=40.0,
 )
 
+# "Exactly": thumb and index tips touch (precision grip), the other fingers loosely curled.
+PRECISION = HandShape(
+    flex={"Thumb": (14.0, 16.0, 12.0), "Index": (52.0, 66.0, 40.0), "Middle": (60.0, 70.0, 40.0),
+          "Ring": (70.0, 80.0, 45.0), "Pinky": (75.0, 85.0, 45.0)},
+    thumb_opposition=55.0,
+)
+# Telephone: thumb and little finger out, the middle three curled.
+PHONE = HandShape(flex={**FIST.flex, "Thumb": (-5.0, 0.0, 0.0), "Pinky": _STRAIGHT},
+                  spread={"Thumb": 40.0, "Pinky": 18.0})
+# Zero: every finger curved round to meet the thumb, an O.
+ZERO = HandShape(
+    flex={"Thumb": (12.0, 18.0, 14.0), "Index": (42.0, 55.0, 35.0), "Middle": (45.0, 58.0, 36.0),
+          "Ring": (48.0, 60.0, 36.0), "Pinky": (52.0, 62.0, 36.0)},
+    thumb_opposition=58.0,
+)
+# Air quotes: index and middle up and then hooked.
+QUOTE_HOOK = HandShape(flex={**TWO.flex, "Index": (20.0, 75.0, 45.0), "Middle": (20.0, 75.0, 45.0)}, spread=TWO.spread,
+                       thumb_opposition=_TUCK_OPPOSITION)
+# A cupped open hand (round things, behind the ear).
+CUP = HandShape(
+    flex={"Thumb": (8.0, 14.0, 10.0), "Index": (22.0, 26.0, 16.0), "Middle": (22.0, 26.0, 16.0),
+          "Ring": (24.0, 28.0, 16.0), "Pinky": (26.0, 30.0, 18.0)},
+    spread={"Thumb": 16.0, "Index": 2.0, "Pinky": 3.0},
+    thumb_opposition=30.0,
+)
+# Holding something round (a steering wheel): a loose fist.
+GRIP = HandShape(flex={f: (60.0, 70.0, 40.0) for f in ("Index", "Middle", "Ring", "Pinky")} | {"Thumb": (20.0, 25.0, 20.0)},
+                 thumb_opposition=50.0)
+# Money: the thumb rubs across the first two fingertips, between these two shapes.
+RUB_NEAR = HandShape(flex={"Thumb": (10.0, 10.0, 8.0), "Index": (40.0, 45.0, 25.0), "Middle": (42.0, 48.0, 25.0),
+                           "Ring": _CURLED, "Pinky": _CURLED}, thumb_opposition=45.0)
+RUB_FAR = HandShape(flex={"Thumb": (22.0, 20.0, 15.0), "Index": (48.0, 52.0, 30.0), "Middle": (50.0, 55.0, 30.0),
+                          "Ring": _CURLED, "Pinky": _CURLED}, thumb_opposition=60.0)
+# Walking fingers: index and middle pointing down, bending in turn.
+WALK_A = HandShape(flex={**FIST.flex, "Index": (5.0, 5.0, 3.0), "Middle": (35.0, 30.0, 10.0)}, thumb_opposition=_TUCK_OPPOSITION)
+WALK_B = HandShape(flex={**FIST.flex, "Index": (35.0, 30.0, 10.0), "Middle": (5.0, 5.0, 3.0)}, thumb_opposition=_TUCK_OPPOSITION)
+# Typing: fingers curved over the keys.
+TYPING = HandShape(flex={"Thumb": (10.0, 10.0, 8.0), "Index": (30.0, 40.0, 20.0), "Middle": (35.0, 42.0, 20.0),
+                         "Ring": (35.0, 42.0, 20.0), "Pinky": (38.0, 45.0, 22.0)}, thumb_opposition=20.0)
+
 SHAPES: dict[str, HandShape] = {
     "relaxed": RELAXED, "fist": FIST, "point": POINT, "one": ONE, "two": TWO, "three": THREE, "four": FOUR,
     "five": FIVE, "victory": VICTORY, "thumb_up": THUMB_UP, "open_palm": OPEN_PALM, "ok": OK_SIGN, "pinch": PINCH,
+    "precision": PRECISION, "phone": PHONE, "zero": ZERO, "quote_hook": QUOTE_HOOK, "cup": CUP, "grip": GRIP,
+    "rub_near": RUB_NEAR, "rub_far": RUB_FAR, "walk_a": WALK_A, "walk_b": WALK_B, "typing": TYPING,
 }
 
 # Which fingers a shape shows straight, for tests and for the contact sheet's check.
@@ -69,4 +111,5 @@ EXTENDED: dict[str, frozenset[str]] = {
     "two": frozenset({"Index", "Middle"}), "victory": frozenset({"Index", "Middle"}),
     "three": frozenset({"Index", "Middle", "Ring"}), "four": frozenset({"Index", "Middle", "Ring", "Pinky"}),
     "five": frozenset({"Thumb", "Index", "Middle", "Ring", "Pinky"}), "thumb_up": frozenset({"Thumb"}),
+    "phone": frozenset({"Thumb", "Pinky"}),
 }

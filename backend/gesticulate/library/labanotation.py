@@ -97,7 +97,7 @@ def arm_target(poser: Poser, side: str, elbow: dict, wrist: dict) -> ArmTarget:
         return poser.natural_rest(side)
     upper = _hang(side, direction(elbow["dir"], elbow["lvl"]))
     fore = _hang(side, direction(wrist["dir"], wrist["lvl"]))
-    return ArmTarget(upper_dir=tuple(upper), fore_dir=tuple(fore), finger_dir=tuple(relaxed_fingers(side, fore)))  # type: ignore[arg-type]
+    return ArmTarget(upper_dir=tuple(upper), fore_dir=tuple(fore), finger_dir=tuple(relaxed_fingers(side, fore)))
 
 
 def relaxed_fingers(side: str, fore: Array) -> Array:

@@ -96,10 +96,12 @@ class ArmTarget:
 
 @dataclass(frozen=True)
 class KeyPose:
-    """A whole-body key pose: per-arm targets and a head turn (axis-angle, radians)."""
+    """A whole-body key pose: per-arm targets, a head turn (axis-angle, radians) and a shrug
+    (radians the collarbones lift; the arms keep their world directions)."""
 
     arms: dict[str, ArmTarget] = field(default_factory=dict)
     head: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    shrug: float = 0.0
 
 
 class Poser:
@@ -184,7 +186,9 @@ class Poser:
         for side in SIDES:
             target = pose.arms.get(side) or self.natural_rest(side)
             g_upper, g_fore, g_hand = self.arm_globals(side, target)
-            local[self.joint[f"{side}Arm"]] = g_upper
+            collar = axis_angle_to_quat(np.array([0.0, 0.0, side_sign(side) * pose.shrug]))
+            local[self.joint[f"{side}Shoulder"]] = collar
+            local[self.joint[f"{side}Arm"]] = quat_multiply(quat_conjugate(collar), g_upper)
             local[self.joint[f"{side}ForeArm"]] = quat_multiply(quat_conjugate(g_upper), g_fore)
             local[self.joint[f"{side}Hand"]] = quat_multiply(quat_conjugate(g_fore), g_hand)
             for j, q in hand_local_rotations(sk, side, target.shape).items():

@@ -117,7 +117,7 @@ class GestureLibrary:
         u = self.get(unit_id)
         sl = slice(u.offset, u.offset + u.frames)
         rot = quat_continuous(quat_normalize(self.rotations[sl].astype(np.float64)), axis=0)
-        meta = {"name": u.id, "type": u.type, "source": u.source}
+        meta: dict[str, object] = {"name": u.id, "type": u.type, "source": u.source}
         return Motion(self.skeleton, u.fps, self.root[sl].astype(np.float64), rot, meta)
 
     def types(self) -> dict[str, list[GestureUnit]]:

@@ -1,258 +1,197 @@
-"""Authored descriptions, keywords and example sentences for every semantic type.
+"""The library's language, read from data files (one per source) and validated.
 
-Each type has at least five sentences; a unit takes four of them, starting at an offset
-given by its variant number, so variants of one type do not all say the same thing.
-Sentences that name a side are swapped with :func:`swap_sides` for mirrored units.
+``data/types.txt``            ``TYPE | meaning [merged source types] | keywords``: one line per type.
+``data/sentences/TYPE.txt``   sentences written for the type, one a line.
+``data/neutral.txt``          sentences that deserve no semantic gesture.
+``data/beat2_labels.json``    the BEAT2 take's transcript cut into sentences, each word that deserves
+                              a gesture labelled with its type.
+
+Types are by meaning: the sources' own names (``WAVE_LEFT_HAND``, ``THUMBS_UP``, ...) are
+listed in brackets after the type they merge into, so mirror images and same-meaning
+gestures of different sources share one type and one set of sentences. Texts live in data
+files so that writers can extend them without touching code; :func:`problems` checks the
+rules the retriever's training relies on (enough sentences per type, enough paraphrase).
 """
 
 from __future__ import annotations
 
+import json
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
+
+DATA_DIR = Path(__file__).parent / "data"
+MIN_SENTENCES = 30
+MIN_PARAPHRASE_SHARE = 1.0 / 3.0
+MIN_NEUTRAL = 500
+PER_UNIT = 4  # sentences stored (and spoken) with each unit in the library
+
+_WORD = re.compile(r"[a-z0-9]+(?:'[a-z]+)?")
+_MERGED = re.compile(r"\s*\[([A-Z0-9_, ]+)\]\s*")
+
+
+def forms(word: str) -> frozenset[str]:
+    """A word and its regular inflections ("wave": waves, waved, waving; "stop": stopped, stopping)."""
+    w = word.lower()
+    out = {w, w + "s", w + "es", w + "ed", w + "d", w + "ing", w + "'s"}
+    if w.endswith("e"):
+        out |= {w[:-1] + "ing"}
+    if w.endswith("y") and len(w) > 2:
+        out |= {w[:-1] + "ies", w[:-1] + "ied"}
+    if len(w) >= 3 and w[-1] not in "aeiouwxy" and w[-2] in "aeiou" and w[-3] not in "aeiou":
+        out |= {w + w[-1] + "ed", w + w[-1] + "ing"}
+    return frozenset(out)
+
+
+def words(text: str) -> list[str]:
+    return _WORD.findall(text.lower().replace("\u2019", "'"))
+
+
+def mentions(sentence: str, keyword: str) -> bool:
+    """Whether the keyword, a word or a phrase, occurs in the sentence as whole words (any regular inflection)."""
+    ws, kw = words(sentence), [forms(k) for k in words(keyword)]
+    return bool(kw) and any(all(ws[i + j] in f for j, f in enumerate(kw)) for i in range(len(ws) - len(kw) + 1))
 
 
 @dataclass(frozen=True)
 class TypeText:
+    name: str
     description: str
     keywords: tuple[str, ...]
-    sentences: tuple[str, ...]
+    merged: tuple[str, ...] = ()  # source type names that mean this type
+    sentences: tuple[str, ...] = ()
+
+    def is_paraphrase(self, sentence: str) -> bool:
+        return not any(mentions(sentence, k) for k in self.keywords)
 
 
-def _t(description: str, keywords: str, *sentences: str) -> TypeText:
-    return TypeText(description, tuple(keywords.split(", ")), sentences)
+@dataclass(frozen=True)
+class Beat2Label:
+    word: int  # index into the non-empty intervals of the TextGrid's "words" tier
+    text: str
+    type: str
 
 
-TEXTS: dict[str, TypeText] = {
-    # --- authored hand shapes -------------------------------------------------------------
-    "FINGERS_ONE": _t("Holds up one finger, the index, palm to the listener: the number one.", "one, first, single, only",
-                      "There is only one thing I need.", "First of all, listen to me.", "Just one more minute, please.",
-                      "We have a single chance.", "Number one is the most important."),
-    "FINGERS_TWO": _t("Holds up two fingers, index and middle, close together: the number two.", "two, second, both, couple",
-                      "I have two questions for you.", "Second, we need more time.", "There are two ways to do it.",
-                      "Give me a couple of days.", "Two people came to the meeting."),
-    "FINGERS_THREE": _t("Holds up three fingers, index, middle and ring: the number three.", "three, third, few",
-                        "We need three more chairs.", "Third, keep it simple.", "I waited for three hours.",
-                        "There are three rules here.", "It takes about three days."),
-    "FINGERS_FOUR": _t("Holds up four fingers with the thumb folded in: the number four.", "four, fourth",
-                       "The four of us went together.", "Fourth, and this matters, be on time.",
-                       "I have four brothers.", "Come back in four weeks.", "It has four wheels."),
-    "FINGERS_FIVE": _t("Holds up an open hand, all five fingers spread: the number five.", "five, fifth, all",
-                       "Give me five minutes.", "There were five of them.", "Fifth, we pack the bags.",
-                       "I count five in total.", "It costs five dollars."),
-    "THUMBS_UP": _t("A fist with the thumb pointing up: good, well done, agreed.", "good, great, yes, agree, well done",
-                    "That sounds great to me.", "Well done, you did it.", "Yes, I agree with that.",
-                    "Everything is fine here.", "Good job, everyone."),
-    "THUMBS_DOWN": _t("A fist with the thumb pointing down: bad, no, disapproval.", "bad, no, dislike, fail",
-                      "That was a bad idea.", "No, I do not like it.", "The show was terrible.",
-                      "It did not work at all.", "I vote against it."),
-    "OK_SIGN": _t("Thumb and index touch in a ring, the other fingers stand up: okay, perfect.", "okay, perfect, fine, exactly",
-                  "Okay, that is perfect.", "Everything is fine.", "Exactly what I wanted.", "It tastes just right.",
-                  "All set, we can start."),
-    "POINT_SELF": _t("The index points back at the speaker's own chest: me, myself.", "me, I, myself, mine",
-                     "That was my idea.", "I did it myself.", "Are you talking to me?", "This one is mine.",
-                     "Let me do it."),
-    "POINT_LISTENER": _t("The index points forward at the listener: you.", "you, your, yours",
-                         "You should try it.", "It is your turn now.", "I mean you.", "You were right all along.",
-                         "This is yours."),
-    "POINT_UP": _t("The index points straight up: attention, one moment, up there.", "up, above, attention, moment, wait",
-                   "Wait, one moment please.", "Look up there.", "Listen, this is important.",
-                   "It is on the top floor.", "Prices went up."),
-    "FIST": _t("A raised, clenched fist: determination, strength, we can do it.", "strong, fight, power, determined, win",
-               "We will win this.", "Stay strong.", "Let us fight for it.", "We can do it.", "I am determined to finish."),
-    "OPEN_PALMS": _t("Both open hands palm up, held forward: offering, openness, I don't know.",
-                     "open, honest, offer, here, know",
-                     "I honestly do not know.", "Here it is, take it.", "What else could I do?",
-                     "I have nothing to hide.", "It is all yours."),
-    "A_LITTLE_BIT": _t("Thumb and index held a small gap apart: a little bit, tiny.", "little, bit, small, tiny, slightly",
-                       "Just a little bit more.", "It is slightly too big.", "Only a tiny amount.",
-                       "We are almost there.", "Add a pinch of salt."),
-    "VICTORY": _t("Index and middle finger spread in a V: victory, peace.", "victory, peace, win, two",
-                  "We won the game.", "Peace, everyone.", "Victory at last.", "We did it again.",
-                  "That is a win for us."),
-    "STOP": _t("A flat hand pushed forward, palm to the listener: stop, wait.", "stop, wait, halt, no",
-               "Stop right there.", "Wait, do not move.", "Hold on a second.", "No more, thank you.", "Please stop talking."),
-    "CALM_DOWN": _t("Both hands palm down, pressing gently downwards: calm down, slow down.", "calm, slow, easy, relax, quiet",
-                    "Calm down, it is fine.", "Take it easy.", "Slow down a little.", "Let us all relax.",
-                    "Keep your voice down."),
-    # --- Bandai Namco conversational takes ------------------------------------------------
-    "BOW": _t("A bow from the waist: greeting, thanks or apology.", "bow, greet, thank, respect, apologise",
-              "Thank you very much.", "Nice to meet you.", "I am deeply sorry.", "Welcome to our shop.",
-              "It is an honour to be here."),
-    "BYE": _t("A small wave of one hand: bye.", "bye, see you, leave, later",
-              "Bye, see you later.", "I have to go now.", "See you tomorrow.", "Take care, bye.", "Catch you later."),
-    "BYE_BYE": _t("A big farewell wave: bye-bye, goodbye.", "goodbye, farewell, bye-bye, leave",
-                  "Bye-bye, everyone.", "Goodbye, have a safe trip.", "Farewell, my friend.", "See you next time.",
-                  "So long, and thanks."),
-    "GUIDE": _t("An open hand shows the way: this way, please.", "this way, there, follow, guide, direction",
-                "This way, please.", "Please follow me.", "The exit is over there.", "Let me show you the way.",
-                "Go straight ahead."),
-    "RESPOND": _t("A short answering gesture: yes, I hear you.", "yes, answer, respond, reply, sure",
-                  "Yes, I am here.", "Sure, I can answer that.", "I hear you.", "Right, got it.", "Of course, go on."),
-    "CALL": _t("Calls someone over: hey, come here.", "hey, call, come, over here",
-               "Hey, over here!", "Come here, quickly.", "Excuse me, sir.", "Can you come over?", "Hello, can you hear me?"),
-    "WAVE_LEFT_HAND": _t("Waves the left hand: hello or goodbye.", "wave, hello, hi, goodbye",
-                         "Hi there, I am over here.", "Hello, nice to see you.", "Goodbye, see you soon.",
-                         "Hey, wave back to me.", "Hello from the left side."),
-    "WAVE_RIGHT_HAND": _t("Waves the right hand: hello or goodbye.", "wave, hello, hi, goodbye",
-                          "Hi there, I am over here.", "Hello, nice to see you.", "Goodbye, see you soon.",
-                          "Hey, wave back to me.", "Hello from the right side."),
-    "WAVE_BOTH_HANDS": _t("Waves both hands: a big hello or goodbye.", "wave, hello, goodbye, excited",
-                          "Hello, everybody!", "Over here, over here!", "Goodbye, all of you!", "We are so happy to see you.",
-                          "Bye, have fun!"),
-    "RAISE_LEFT_HAND": _t("Raises the left hand: I volunteer, I have a question.", "raise, hand, question, me, volunteer",
-                          "I have a question.", "Me, pick me.", "I volunteer for that.", "Here, I am present.",
-                          "Raise your left hand if you agree."),
-    "RAISE_RIGHT_HAND": _t("Raises the right hand: I volunteer, I have a question.", "raise, hand, question, me, volunteer",
-                           "I have a question.", "Me, pick me.", "I volunteer for that.", "Here, I am present.",
-                           "Raise your right hand if you agree."),
-    "RAISE_BOTH_HANDS": _t("Raises both hands: hooray, or I give up.", "hooray, cheer, surrender, both, up",
-                           "Hooray, we made it!", "I give up.", "Hands up, everyone.", "We won, we won!",
-                           "Do not shoot."),
-    # --- Labanotation gestures ------------------------------------------------------------
-    "AWAY": _t("Pushes something away with the arm: go away, away with it.", "away, go away, reject, leave",
-               "Go away, please.", "Put that far away.", "Get it away from me.", "Leave me alone.", "Keep it away."),
-    "BAD": _t("A dismissive arm gesture: that is bad.", "bad, wrong, awful, no",
-              "That is really bad.", "This is the wrong way.", "What an awful day.", "No, that is not good.",
-              "It went badly."),
-    "BEAT": _t("A rhythmic downward beat of the hand, stressing a word.", "beat, stress, emphasis, point",
-               "This is the key point.", "Listen, it really matters.", "We must act now.", "I said no, and I mean it.",
-               "Every single day."),
-    "BIG": _t("Both arms spread wide: big, huge.", "big, huge, large, enormous, wide",
-              "It was a huge house.", "A really big fish.", "The room is enormous.", "That is a large amount.",
-              "The sky is so wide."),
-    "CATCH": _t("Reaches forward to catch something.", "catch, grab, take, get",
-                "Catch the ball.", "Grab it before it falls.", "I will take that.", "Get it quickly.", "Got it!"),
-    "COME": _t("Beckons towards oneself: come here.", "come, here, closer, join",
-               "Come here, please.", "Come a little closer.", "Join us over here.", "Come with me.", "Come on in."),
-    "CONFUSED": _t("A puzzled gesture: I am confused.", "confused, puzzled, unsure, why",
-                   "I am so confused.", "That makes no sense.", "I do not get it.", "Wait, what happened?",
-                   "Why would they do that?"),
-    "CONTRAST": _t("Hands set two things side by side: on the one hand, on the other.", "contrast, but, other, however, compare",
-                   "On the other hand, it is cheap.", "But this one is different.", "Compare the two of them.",
-                   "However, it did not work.", "One is old, the other is new."),
-    "DANCE": _t("Arms sway as if dancing.", "dance, party, music, fun",
-                "Let us dance.", "I love this music.", "Time to party.", "Dance with me.", "This song is fun."),
-    "DEICTIC_HERE": _t("Points down at the place nearby: here.", "here, this place, now",
-                       "Put it right here.", "We live here.", "Sit down here.", "It happened here.", "Right here, right now."),
-    "DEICTIC_ME": _t("The hand comes to the chest: me, I.", "me, I, myself, my",
-                     "It was me.", "I think so too.", "Let me explain.", "That is my bag.", "I love it."),
-    "DEICTIC_THAT": _t("Points out at something further away: that one.", "that, that one, over there",
-                       "I want that one.", "Look at that.", "That is the problem.", "Did you see that?",
-                       "That building is old."),
-    "DEICTIC_THERE": _t("Points away into the distance: there.", "there, over there, far, place",
-                        "It is over there.", "Go there first.", "The station is there.", "They live over there.",
-                        "Put it there."),
-    "DEICTIC_THIS": _t("Points at something close in front: this.", "this, this one, here",
-                       "This is what I mean.", "Take this one.", "This is my friend.", "Look at this.",
-                       "I made this myself."),
-    "DEICTIC_YOU": _t("Points at the listener: you.", "you, your, yourself",
-                      "You are right.", "It is up to you.", "You did a great job.", "Can you help?", "You first."),
-    "DONT_LIKE": _t("A rejecting gesture: I don't like it.", "dislike, no, hate, not like",
-                    "I do not like it.", "I hate this weather.", "No thanks, not for me.", "That is not my taste.",
-                    "I really dislike crowds."),
-    "DRINK": _t("The hand lifts to the mouth as if drinking.", "drink, water, coffee, thirsty",
-                "I need a drink.", "Would you like some coffee?", "Drink some water.", "I am so thirsty.",
-                "Let us have a cup of tea."),
-    "GO": _t("The arm sweeps forward and away: go, let's go on.", "go, leave, move, forward",
-             "Go ahead.", "You can go now.", "Move forward.", "Off you go.", "Go on, keep going."),
-    "GOOD": _t("An approving arm gesture: good.", "good, fine, nice, approve",
-               "That is good.", "Very good work.", "Good, we are ready.", "That looks fine.", "It is a good plan."),
-    "GOODBYE": _t("Waves goodbye.", "goodbye, bye, farewell, leave",
-                  "Goodbye for now.", "It was nice to see you, goodbye.", "Bye, take care.", "I will miss you.",
-                  "Until next time."),
-    "HAPPY": _t("Arms lift with joy: happy.", "happy, glad, joy, great",
-                "I am so happy.", "What a wonderful day.", "I am glad you came.", "This is great news.", "We are thrilled."),
-    "HELLO": _t("A raised hand waving hello.", "hello, hi, greet, welcome",
-                "Hello there.", "Hi, how are you?", "Hello, nice to meet you.", "Hi, everyone.", "Welcome, hello."),
-    "HELP": _t("Reaches out: help, can you help?", "help, assist, support, please",
-               "Can you help me?", "I need some help.", "Let me help you.", "Help, please.", "Could you assist me?"),
-    "HOW_ARE_YOU": _t("An open inviting gesture: how are you?", "how are you, greet, fine, doing",
-                      "How are you today?", "How is it going?", "How have you been?", "Are you doing well?",
-                      "How do you feel?"),
-    "HUNGRY": _t("The hand goes to the stomach: hungry.", "hungry, eat, food, stomach",
-                 "I am so hungry.", "Let us get some food.", "My stomach is empty.", "When do we eat?",
-                 "I could eat a horse."),
-    "INTERESTING": _t("An attentive gesture: that's interesting.", "interesting, curious, tell, really",
-                      "That is really interesting.", "Tell me more.", "How curious.", "Really? I did not know.",
-                      "What a fascinating idea."),
-    "LAUGH": _t("The head tips back with laughter.", "laugh, funny, joke, ha",
-                "That is so funny.", "What a good joke.", "You make me laugh.", "Ha, I love it.",
-                "Stop, I cannot stop laughing."),
-    "LETS_GO": _t("A sweeping forward gesture: let's go.", "let's go, start, move, come on",
-                  "Let us go.", "Come on, we are late.", "Time to start.", "Let us move on.", "Off we go."),
-    "LOOK_AT": _t("Turns to look at something.", "look, see, watch",
-                  "Look at that.", "Can you see it?", "Watch this.", "I am looking at it.", "See over there."),
-    "MANY": _t("Arms spread to show a lot: many.", "many, lots, much, plenty",
-               "There were so many people.", "We have lots of time.", "Plenty of food for all.", "So much to do.",
-               "Many people agree."),
-    "NICE": _t("An appreciative gesture: nice.", "nice, lovely, pretty, beautiful",
-               "That is nice.", "What a lovely place.", "It looks beautiful.", "Nice to hear that.", "Very pretty dress."),
-    "NOD": _t("Nods the head: yes.", "yes, agree, nod, okay",
-              "Yes, I understand.", "I agree with you.", "Okay, sounds good.", "That is right.", "Mm, yes."),
-    "OKAY": _t("An arm gesture of agreement: okay.", "okay, alright, fine, sure",
-               "Okay, let us do it.", "Alright then.", "Fine with me.", "Sure, why not.", "Okay, understood."),
-    "OPEN_ARMS": _t("Both arms open wide: welcome, come in.", "welcome, open, hug, embrace",
-                    "Welcome, come in.", "Come here, give me a hug.", "You are all welcome.", "My door is open.",
-                    "Welcome home."),
-    "PANIC": _t("Agitated arms: panic, oh no.", "panic, oh no, help, emergency",
-                "Oh no, what do we do?", "This is an emergency.", "I am panicking.", "We are going to be late!",
-                "Help, it is on fire!"),
-    "PLEASE": _t("Hands forward asking: please.", "please, request, beg, ask",
-                 "Please, help me.", "Could you please wait?", "I am begging you.", "May I ask a favour?",
-                 "Please come with us."),
-    "QUESTION": _t("An open questioning gesture: what do you think?", "question, what, why, ask",
-                   "What do you think?", "Why is that?", "May I ask something?", "What happened?", "Any questions?"),
-    "QUIT": _t("A cutting, final gesture: I quit, enough.", "quit, stop, enough, end",
-               "I quit.", "That is enough.", "It is over.", "I am done with this.", "Let us end it here."),
-    "RELAX": _t("Hands settle down loosely: relax.", "relax, rest, easy, calm",
-                "Just relax.", "Take a rest.", "Everything is easy now.", "Breathe and calm down.", "Sit back and relax."),
-    "ROBOT_DANCE": _t("Stiff, mechanical arm moves: a robot dance.", "robot, machine, mechanical, dance",
-                      "I move like a robot.", "Beep, I am a machine.", "Do the robot dance.", "It works mechanically.",
-                      "The robot is dancing."),
-    "SAY": _t("A hand opens out from the mouth: say, tell.", "say, tell, speak, talk",
-              "Let me say something.", "Tell me the truth.", "What did she say?", "Speak up, please.",
-              "I want to talk to you."),
-    "SHAKE_HEAD": _t("Shakes the head: no.", "no, disagree, not, never",
-                     "No, I do not think so.", "Not at all.", "I disagree.", "Never again.", "No way."),
-    "SLEEPY": _t("The head droops and the hands rise to the face: sleepy.", "sleepy, tired, sleep, bed",
-                 "I am so sleepy.", "Time to go to bed.", "I need some sleep.", "I can barely keep my eyes open.",
-                 "Good night."),
-    "SMALL": _t("Hands close together: small.", "small, little, tiny, short",
-                "It is very small.", "A tiny little box.", "The room is small.", "Only a short time.", "Just a little one."),
-    "SORRY": _t("Hands come to the chest with the head bowed: sorry.", "sorry, apologise, regret, excuse",
-                "I am so sorry.", "Please forgive me.", "My apologies.", "I regret it.", "Excuse me, my mistake."),
-    "SURPRISED": _t("Arms fly up: surprise!", "surprise, wow, what, shock",
-                    "Wow, I did not expect that!", "What a surprise!", "Really, is it true?", "Oh my goodness!",
-                    "I am shocked."),
-    "THANKS": _t("A grateful gesture with a small bow: thank you.", "thanks, thank you, grateful",
-                 "Thank you so much.", "Thanks for coming.", "I am very grateful.", "Many thanks.", "Thank you for your help."),
-    "THINK": _t("A hand near the chin or head: let me think.", "think, wonder, consider, hmm, idea",
-                "Let me think about it.", "Hmm, I wonder why.", "I need to consider this.", "I have an idea.",
-                "Give me a moment to think."),
-    "TIRED": _t("Slumping, heavy arms: tired.", "tired, exhausted, weary",
-                "I am really tired.", "What a long day.", "I am exhausted.", "I need a break.", "My feet hurt."),
-    "WAVE_HAPPILY": _t("Waves happily and long.", "wave, hello, happy, hi",
-                       "Hello, I am so happy to see you!", "Hi, over here!", "Yay, you are back!",
-                       "Hello, hello, welcome!", "Bye, see you soon!"),
-    "WEATHER": _t("The arm sweeps up and across, showing the sky: the weather.", "weather, sky, sun, rain",
-                  "The weather is lovely today.", "It might rain later.", "The sun is shining.", "Look at the sky.",
-                  "What is the weather like?"),
-    "YAWN": _t("Arms stretch up in a yawn.", "yawn, sleepy, tired, stretch, bored",
-               "I am so bored.", "I could sleep now.", "What a long meeting.", "Time for a nap.", "I am getting sleepy."),
-    "YOU_AND_ME": _t("Points to the listener and then to oneself: you and me.", "you and me, us, we, together",
-                     "You and me, together.", "We should do it.", "Just the two of us.", "Let us work on it together.",
-                     "It is up to us."),
-    "THEME_STILL": _t("Stands still with small movements: listening.", "listen, wait, still, calm",
-                      "I am listening.", "Go on, I am here.", "Take your time.", "I am waiting.", "Carry on."),
-    "THEME_HEAD_DOWN": _t("Looks down, head bowed: thinking, humble.", "down, humble, thinking, sad",
-                          "Let me think for a second.", "I am a bit sad.", "Well, I am not sure.", "It is hard to say.",
-                          "I see what you mean."),
-    "THEME_HEAD_LEAN": _t("Tilts the head to one side: curious, listening.", "curious, listening, hmm, wonder",
-                          "Hmm, is that so?", "I am curious.", "Tell me again.", "That is odd.", "Really?"),
-    "THEME_ROTATE": _t("Turns the body slowly: looking around.", "around, look, turn, everyone",
-                       "Hello, everyone here.", "Look around you.", "All of you, listen.", "Let me see who is here.",
-                       "Everybody, come closer."),
-}
+@dataclass(frozen=True)
+class Beat2Sentence:
+    start: float
+    end: float
+    first_word: int
+    last_word: int
+    text: str
+    labels: tuple[Beat2Label, ...]
+
+
+@dataclass(frozen=True)
+class LibraryTexts:
+    types: dict[str, TypeText]
+    neutral: tuple[str, ...] = ()
+    beat2: tuple[Beat2Sentence, ...] = ()
+    aliases: dict[str, str] = field(default_factory=dict)  # source type -> type
+
+    def meaning_of(self, source_type: str) -> str:
+        """The type a source's own type name belongs to (itself if it is a type)."""
+        if source_type in self.types:
+            return source_type
+        if source_type in self.aliases:
+            return self.aliases[source_type]
+        raise KeyError(f"source type {source_type} is neither a type in types.txt nor merged into one")
+
+    def sentences_for(self, kind: str, variant: int, count: int = PER_UNIT) -> tuple[str, ...]:
+        """``count`` sentences of the type; variants start at different offsets so they say different things."""
+        pool = self.types[kind].sentences
+        if not pool:
+            return ()
+        step = max(1, len(pool) // max(1, count))
+        return tuple(pool[(variant + k * step) % len(pool)] for k in range(min(count, len(pool))))
+
+
+def read_lines(path: Path) -> tuple[str, ...]:
+    out = []
+    for raw in path.read_text(encoding="utf-8").splitlines():
+        line = raw.strip()
+        if line and not line.startswith("#"):
+            out.append(line)
+    return tuple(out)
+
+
+def parse_types(path: Path) -> tuple[dict[str, TypeText], dict[str, str]]:
+    types: dict[str, TypeText] = {}
+    aliases: dict[str, str] = {}
+    for n, line in enumerate(read_lines(path), start=1):
+        parts = [p.strip() for p in line.split("|")]
+        if len(parts) != 3 or not re.fullmatch(r"[A-Z][A-Z0-9_]*", parts[0]):
+            raise ValueError(f"{path.name}, entry {n}: expected 'TYPE | meaning | keywords', got {line!r}")
+        name, meaning, keys = parts
+        found = _MERGED.search(meaning)
+        merged = tuple(m.strip() for m in found.group(1).split(",")) if found else ()
+        description = _MERGED.sub(" ", meaning).strip()
+        description = description[0].upper() + description[1:] + ("" if description.endswith((".", "?", "!")) else ".")
+        if name in types:
+            raise ValueError(f"{path.name}: type {name} listed twice")
+        types[name] = TypeText(name, description, tuple(k.strip() for k in keys.split(",") if k.strip()), merged)
+        for m in merged:
+            if m != name:
+                aliases[m] = name
+    return types, aliases
+
+
+def parse_beat2(path: Path) -> tuple[Beat2Sentence, ...]:
+    raw = json.loads(path.read_text(encoding="utf-8"))
+    out = []
+    for s in raw["sentences"]:
+        labels = tuple(Beat2Label(int(lab["word"]), str(lab.get("text", "")), str(lab["type"])) for lab in s["labels"])
+        first, last = (int(w) for w in s["words"])
+        out.append(Beat2Sentence(float(s["start"]), float(s["end"]), first, last, str(s["text"]), labels))
+    return tuple(out)
+
+
+def load_texts(data_dir: Path = DATA_DIR) -> LibraryTexts:
+    """Types with their sentences, the neutral sentences and the BEAT2 labels (those present)."""
+    types, aliases = parse_types(data_dir / "types.txt")
+    folder = data_dir / "sentences"
+    for name, t in types.items():
+        path = folder / f"{name}.txt"
+        if path.exists():
+            types[name] = TypeText(t.name, t.description, t.keywords, t.merged, read_lines(path))
+    neutral_path, beat2_path = data_dir / "neutral.txt", data_dir / "beat2_labels.json"
+    neutral = read_lines(neutral_path) if neutral_path.exists() else ()
+    beat2 = parse_beat2(beat2_path) if beat2_path.exists() else ()
+    return LibraryTexts(types, neutral, beat2, aliases)
+
+
+def problems(texts: LibraryTexts, data_dir: Path = DATA_DIR) -> list[str]:
+    """Every way the texts break the rules; empty when they are fit to build and train on."""
+    out = []
+    folder = data_dir / "sentences"
+    known = {p.stem for p in folder.glob("*.txt")} if folder.exists() else set()
+    out += [f"sentences/{k}.txt names no type in types.txt" for k in sorted(known - set(texts.types))]
+    seen: dict[str, str] = {}
+    for name, t in texts.types.items():
+        if name not in known:
+            out.append(f"{name}: no sentences/{name}.txt")
+            continue
+        distinct = set(t.sentences)
+        if len(distinct) < MIN_SENTENCES:
+            out.append(f"{name}: {len(distinct)} distinct sentences, at least {MIN_SENTENCES} wanted")
+        share = sum(t.is_paraphrase(s) for s in distinct) / max(1, len(distinct))
+        if share < MIN_PARAPHRASE_SHARE:
+            out.append(f"{name}: {share:.0%} of sentences avoid every keyword, at least a third wanted")
+        for s in distinct:
+            key = s.lower()
+            if key in seen and seen[key] != name:
+                out.append(f"{name}: sentence also under {seen[key]}: {s!r}")
+            seen.setdefault(key, name)
+    if len(set(texts.neutral)) < MIN_NEUTRAL:
+        out.append(f"neutral.txt: {len(set(texts.neutral))} distinct sentences, at least {MIN_NEUTRAL} wanted")
+    out += [f"neutral.txt: also a {seen[s.lower()]} sentence: {s!r}" for s in texts.neutral if s.lower() in seen]
+    for sent in texts.beat2:
+        out += [f"beat2_labels.json: unknown type {lab.type} on word {lab.word}" for lab in sent.labels
+                if lab.type not in texts.types]
+        out += [f"beat2_labels.json: word {lab.word} outside its sentence" for lab in sent.labels
+                if not sent.first_word <= lab.word <= sent.last_word]
+    return out
+
 
 _SIDE_WORDS = {"left": "right", "right": "left", "Left": "Right", "Right": "Left", "LEFT": "RIGHT", "RIGHT": "LEFT"}
 _SIDE_RE = re.compile(r"\b(left|right|Left|Right|LEFT|RIGHT)\b")
@@ -264,6 +203,8 @@ def swap_sides(text: str) -> str:
     return _SIDE_RE.sub(lambda m: _SIDE_WORDS[m.group(0)], text)
 
 
-def sentences_for(kind: str, variant: int, count: int = 4) -> tuple[str, ...]:
-    pool = TEXTS[kind].sentences
-    return tuple(pool[(variant + k) % len(pool)] for k in range(count))
+def __getattr__(name: str) -> dict[str, TypeText]:
+    # ``TEXTS`` is read lazily for training/pairing.py, which still imports it; new code calls load_texts().
+    if name == "TEXTS":
+        return load_texts().types
+    raise AttributeError(name)
