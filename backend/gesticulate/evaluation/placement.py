@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import subprocess
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypedDict
 
 from gesticulate.audio.decode import decode_audio
 from gesticulate.pipeline import SynthesisRequest, Synthesizer
@@ -49,6 +49,22 @@ PROBES = (
 )
 
 
+class PlacedUnit(TypedDict):
+    type: str
+    unit: str
+    anchor: float  # seconds: the unit's one-third point
+    word: str
+    score: float
+
+
+class Row(TypedDict):
+    sentence: str
+    word: str
+    word_time: float | None
+    hit: bool
+    placed: list[PlacedUnit]
+
+
 def speak(text: str, voice: str = VOICE) -> bytes:
     return subprocess.run(["espeak-ng", "--stdout", "-v", voice, "-s", "160", text], capture_output=True, check=True).stdout
 
@@ -61,7 +77,7 @@ def _word_time(words: list[Word], word: str) -> float | None:
 
 
 def evaluate_placement(synthesizer: Synthesizer, recognise: bool = False) -> dict[str, Any]:
-    rows = []
+    rows: list[Row] = []
     for probe in PROBES:
         audio = decode_audio(speak(probe.sentence))
         transcript = None if recognise else probe.sentence
@@ -69,8 +85,9 @@ def evaluate_placement(synthesizer: Synthesizer, recognise: bool = False) -> dic
         # Where the word is: from the aligned words, or, when recognised, where the true text aligns.
         truth = result.words if not recognise else synthesizer.transcribe(audio, probe.sentence)
         at = _word_time(truth, probe.word)
-        placed = [{"type": p.type, "unit": p.unit, "anchor": round(p.start + (p.end - p.start) / 3, 2), "word": p.word_text,
-                   "score": round(p.score, 3)} for p in result.placements]
+        placed: list[PlacedUnit] = [
+            {"type": p.type, "unit": p.unit, "anchor": round(p.start + (p.end - p.start) / 3, 2), "word": p.word_text,
+             "score": round(p.score, 3)} for p in result.placements]
         hit = at is not None and any(p["type"] in probe.types and abs(p["anchor"] - at) <= TOLERANCE_S for p in placed)
         rows.append({"sentence": probe.sentence, "word": probe.word, "word_time": at, "hit": hit, "placed": placed})
     hits = sum(r["hit"] for r in rows)

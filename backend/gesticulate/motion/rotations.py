@@ -23,9 +23,14 @@ def _as_float(a: ArrayLike) -> Array:
     return np.asarray(a, dtype=np.float64)
 
 
+def _unit(v: ArrayLike) -> Array:
+    """``v`` scaled to unit length along its last axis (zero vectors stay zero)."""
+    v = _as_float(v)
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), _EPS)
+
+
 def quat_normalize(q: ArrayLike) -> Array:
-    q = _as_float(q)
-    return q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), _EPS)
+    return _unit(q)
 
 
 def quat_identity(shape: tuple[int, ...] = ()) -> Array:
@@ -133,10 +138,6 @@ def axis_angle_to_matrix(aa: ArrayLike) -> Array:
     return quat_to_matrix(axis_angle_to_quat(aa))
 
 
-def matrix_to_axis_angle(m: ArrayLike) -> Array:
-    return quat_to_axis_angle(matrix_to_quat(m))
-
-
 def _check_order(order: str) -> tuple[int, int, int]:
     order = order.upper()
     if len(order) != 3 or set(order) != {"X", "Y", "Z"}:
@@ -188,10 +189,6 @@ def matrix_to_euler(m: ArrayLike, order: str) -> Array:
     return np.stack([a, b, c], axis=-1)
 
 
-def euler_to_quat(angles: ArrayLike, order: str) -> Array:
-    return matrix_to_quat(euler_to_matrix(angles, order))
-
-
 def quat_to_euler(q: ArrayLike, order: str) -> Array:
     return matrix_to_euler(quat_to_matrix(q), order)
 
@@ -205,9 +202,8 @@ def sixd_to_matrix(d6: ArrayLike) -> Array:
     """Gram-Schmidt on the two stored columns; any 6-vector of independent halves works."""
     d6 = _as_float(d6)
     a1, a2 = d6[..., :3], d6[..., 3:]
-    b1 = a1 / np.maximum(np.linalg.norm(a1, axis=-1, keepdims=True), _EPS)
-    a2 = a2 - np.sum(b1 * a2, axis=-1, keepdims=True) * b1
-    b2 = a2 / np.maximum(np.linalg.norm(a2, axis=-1, keepdims=True), _EPS)
+    b1 = _unit(a1)
+    b2 = _unit(a2 - np.sum(b1 * a2, axis=-1, keepdims=True) * b1)
     b3 = np.cross(b1, b2)
     return np.stack([b1, b2, b3], axis=-1)
 
@@ -238,10 +234,8 @@ def quat_slerp(a: ArrayLike, b: ArrayLike, t: ArrayLike) -> Array:
 
 def quat_between(u: ArrayLike, v: ArrayLike) -> Array:
     """The smallest rotation taking direction ``u`` onto direction ``v``."""
-    u = _as_float(u)
-    v = _as_float(v)
-    u = u / np.maximum(np.linalg.norm(u, axis=-1, keepdims=True), _EPS)
-    v = v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), _EPS)
+    u = _unit(u)
+    v = _unit(v)
     dot = np.sum(u * v, axis=-1, keepdims=True)
     axis = np.cross(u, v)
     q = np.concatenate([axis, 1.0 + dot], axis=-1)

@@ -10,11 +10,16 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from gesticulate.paths import MODELS_DIR
+
+if TYPE_CHECKING:
+    import onnxruntime as ort
+    from tokenizers import Tokenizer
 
 DEFAULT_DIR = MODELS_DIR / "text"
 EMBED_DIM = 384
@@ -26,8 +31,8 @@ Array = NDArray[np.float32]
 class TextEncoder:
     model_dir: Path = DEFAULT_DIR
     threads: int = 1
-    _session: object = field(init=False, repr=False)
-    _tokenizer: object = field(init=False, repr=False)
+    _session: ort.InferenceSession = field(init=False, repr=False)
+    _tokenizer: Tokenizer = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         import onnxruntime as ort
@@ -89,7 +94,8 @@ def _pool_words(hidden: Array, word_ids: list[int | None], n_words: int) -> Arra
         if wid is not None:
             sums[wid] += hidden[tok]
             counts[wid] += 1
-    return sums / np.maximum(counts, 1)[:, None]
+    sums /= np.maximum(counts, 1)[:, None]  # in place: the result stays float32
+    return sums
 
 
 @lru_cache(maxsize=2)
