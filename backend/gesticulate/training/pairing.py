@@ -149,6 +149,6 @@ def pick_weights(pool: list[PairedSpeech], recorded_share: float) -> NDArray[np.
 
 def library_sentences() -> list[str]:
     """Every example sentence of the gesture library's types: plain conversational English to speak."""
-    from gesticulate.library.texts import TEXTS
+    from gesticulate.library.texts import load_texts
 
-    return sorted({s for t in TEXTS.values() for s in t.sentences})
+    return sorted({s for t in load_texts().types.values() for s in t.sentences})
