@@ -119,24 +119,35 @@ def _split_motion(text: str) -> tuple[str, str]:
     raise BvhError("no MOTION section")
 
 
-def parse_bvh(text: str, name: str = "bvh") -> Bvh:
-    """Parse BVH text; raises :class:`BvhError` with a line number on malformed input."""
-    head, motion = _split_motion(text)
-    toks = _tokens(head)
-    pos = 0
+class _HierarchyParser:
+    """The HIERARCHY section, token by token: joints, offsets, channels and end sites, with line numbers in errors."""
 
-    def take(expected: str | None = None) -> tuple[str, int]:
-        nonlocal pos
-        if pos >= len(toks):
+    def __init__(self, head: str) -> None:
+        self.toks = _tokens(head)
+        self.pos = 0
+        self.names: list[str] = []
+        self.parents: list[int] = []
+        self.offsets: list[list[float]] = []
+        self.channels: list[tuple[str, ...]] = []
+        self.ends: dict[int, Array] = {}
+
+    def parse(self) -> None:
+        self.take("HIERARCHY")
+        self.joint(-1, 0)
+        if self.pos != len(self.toks):
+            raise BvhError(f"line {self.toks[self.pos][1]}: only one ROOT is supported, found more after it")
+
+    def take(self, expected: str | None = None) -> tuple[str, int]:
+        if self.pos >= len(self.toks):
             raise BvhError(f"unexpected end of HIERARCHY{'' if expected is None else f', expected {expected}'}")
-        tok, line = toks[pos]
-        pos += 1
+        tok, line = self.toks[self.pos]
+        self.pos += 1
         if expected is not None and tok.upper() != expected.upper():
             raise BvhError(f"line {line}: expected {expected!r}, found {tok!r}")
         return tok, line
 
-    def number() -> float:
-        tok, line = take()
+    def number(self) -> float:
+        tok, line = self.take()
         try:
             value = float(tok)
         except ValueError:
@@ -145,64 +156,60 @@ def parse_bvh(text: str, name: str = "bvh") -> Bvh:
             raise BvhError(f"line {line}: offset is not finite")
         return value
 
-    names: list[str] = []
-    parents: list[int] = []
-    offsets: list[list[float]] = []
-    channels: list[tuple[str, ...]] = []
-    ends: dict[int, Array] = {}
+    def offset(self) -> list[float]:
+        self.take("OFFSET")
+        return [self.number(), self.number(), self.number()]
 
-    take("HIERARCHY")
-
-    def joint_body(parent: int, depth: int) -> None:
-        tok, line = take()
+    def joint(self, parent: int, depth: int) -> None:
+        tok, line = self.take()
         if tok.upper() not in ("ROOT", "JOINT"):
             raise BvhError(f"line {line}: expected ROOT or JOINT, found {tok!r}")
         if depth > MAX_DEPTH:
             raise BvhError(f"line {line}: joints are nested more than {MAX_DEPTH} deep")
-        jname, line = take()
-        if jname in names:
+        jname, line = self.take()
+        if jname in self.names:
             raise BvhError(f"line {line}: joint {jname!r} appears twice")
-        index = len(names)
-        names.append(jname)
-        parents.append(parent)
-        take("{")
-        take("OFFSET")
-        offsets.append([number(), number(), number()])
-        chans: tuple[str, ...] = ()
-        if pos < len(toks) and toks[pos][0].upper() == "CHANNELS":
-            take()
-            count_tok, line = take()
-            # Matched, not converted: int() refuses '²' (which str.isdigit() accepts) and numbers of 4300+ digits.
-            if not re.fullmatch("0*[0-6]", count_tok):
-                raise BvhError(f"line {line}: bad channel count {count_tok!r}")
-            chans = tuple(take()[0] for _ in range(int(count_tok)))
-            unknown = [c for c in chans if c not in _KNOWN_CHANNELS]
-            if unknown or len(set(chans)) != len(chans):
-                raise BvhError(f"line {line}: bad channels {chans}")
-        channels.append(chans)
+        index = len(self.names)
+        self.names.append(jname)
+        self.parents.append(parent)
+        self.take("{")
+        self.offsets.append(self.offset())
+        self.channels.append(self.joint_channels())
         while True:
-            if pos >= len(toks):
+            if self.pos >= len(self.toks):
                 raise BvhError(f"joint {jname!r} is not closed")
-            tok, line = toks[pos]
+            tok, line = self.toks[self.pos]
             if tok == "}":
-                take()
+                self.take()
                 return
             if tok.upper() == "JOINT":
-                joint_body(index, depth + 1)
+                self.joint(index, depth + 1)
             elif tok.upper() == "END":
-                take()
-                take("Site")
-                take("{")
-                take("OFFSET")
-                ends[index] = np.array([number(), number(), number()])
-                take("}")
+                self.take()
+                self.take("Site")
+                self.take("{")
+                self.ends[index] = np.array(self.offset())
+                self.take("}")
             else:
                 raise BvhError(f"line {line}: unexpected {tok!r} in joint {jname!r}")
 
-    joint_body(-1, 0)
-    if pos != len(toks):
-        raise BvhError(f"line {toks[pos][1]}: only one ROOT is supported, found more after it")
+    def joint_channels(self) -> tuple[str, ...]:
+        if self.pos >= len(self.toks) or self.toks[self.pos][0].upper() != "CHANNELS":
+            return ()
+        self.take()
+        count_tok, line = self.take()
+        # Matched, not converted: int() refuses '²' (which str.isdigit() accepts) and numbers of 4300+ digits.
+        if not re.fullmatch("0*[0-6]", count_tok):
+            raise BvhError(f"line {line}: bad channel count {count_tok!r}")
+        chans = tuple(self.take()[0] for _ in range(int(count_tok)))
+        unknown = [c for c in chans if c not in _KNOWN_CHANNELS]
+        if unknown or len(set(chans)) != len(chans):
+            raise BvhError(f"line {line}: bad channels {chans}")
+        return chans
 
+
+def _parse_frames(motion: str, n_channels: int) -> tuple[float, Array]:
+    """The MOTION section: the frame time and the (frames, channels) values."""
     body = motion.split()
     try:
         if body[0].rstrip(":").upper() != "FRAMES" or body[2].upper() != "FRAME" or body[3].rstrip(":").upper() != "TIME":
@@ -214,7 +221,6 @@ def parse_bvh(text: str, name: str = "bvh") -> Bvh:
     # A subnormal frame time is positive, yet its frame rate is infinite.
     if n_frames < 0 or not (frame_time > 0 and np.isfinite(frame_time) and np.isfinite(1.0 / frame_time)):
         raise BvhError("frame count must be >= 0 and frame time > 0")
-    n_channels = sum(len(c) for c in channels)
     # Without channels no value bounds the frame count; each frame is still a line (an empty one).
     if n_channels == 0 and n_frames > len(motion.splitlines()):
         raise BvhError(f"expected {n_frames} frames, the file ends early")
@@ -227,9 +233,18 @@ def parse_bvh(text: str, name: str = "bvh") -> Bvh:
         raise BvhError("MOTION holds something that is not a number") from None
     if not np.all(np.isfinite(values)):
         raise BvhError("MOTION holds values that are not finite")
+    return frame_time, values
 
-    skeleton = Skeleton(tuple(names), tuple(parents), np.array(offsets, dtype=np.float64), ends, name=name)
-    return Bvh(skeleton, tuple(channels), frame_time, values)
+
+def parse_bvh(text: str, name: str = "bvh") -> Bvh:
+    """Parse BVH text; raises :class:`BvhError` with a line number on malformed input."""
+    head, motion = _split_motion(text)
+    hierarchy = _HierarchyParser(head)
+    hierarchy.parse()
+    frame_time, values = _parse_frames(motion, sum(len(c) for c in hierarchy.channels))
+    skeleton = Skeleton(tuple(hierarchy.names), tuple(hierarchy.parents), np.array(hierarchy.offsets, dtype=np.float64),
+                        hierarchy.ends, name=name)
+    return Bvh(skeleton, tuple(hierarchy.channels), frame_time, values)
 
 
 def read_bvh(path: str | Path) -> Bvh:
