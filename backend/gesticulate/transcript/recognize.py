@@ -23,8 +23,9 @@ import numpy as np
 from pocketsphinx import Decoder
 
 from gesticulate.audio.decode import DEFAULT_SAMPLE_RATE, resample
+from gesticulate.transcript.recognizer import ENGLISH, Recognizer, Transcription
 from gesticulate.transcript.vad import Chunk, VadConfig, plan_chunks
-from gesticulate.transcript.words import Word
+from gesticulate.transcript.words import Word, normalize_word
 
 _ALTERNATE = re.compile(r"\(\d+\)$")  # "to(3)": the third pronunciation of "to"
 
@@ -111,6 +112,20 @@ def recognize(samples: np.ndarray, rate: int, config: RecognizerConfig = Recogni
     for group, words_per_chunk in zip(groups, results, strict=True):
         by_chunk.update(zip(group, words_per_chunk, strict=True))
     return [w for i in range(len(chunks)) for w in by_chunk[i]]
+
+
+class PocketsphinxRecognizer(Recognizer):
+    """The fallback engine: its English model is inside its wheel, no model folder needed; it cannot tell languages."""
+
+    engine = "pocketsphinx"
+
+    def __init__(self, config: RecognizerConfig = RecognizerConfig()) -> None:
+        self.config = config
+
+    def transcribe(self, samples: np.ndarray, rate: int, context: Sequence[Word] = ()) -> Transcription:
+        words = [Word(normalize_word(w.text), w.start, w.end) for w in recognize(samples, rate, self.config)]
+        words = [w for w in words if w.text]
+        return Transcription(words, ENGLISH if words else None, None, self.engine)
 
 
 def partition(chunks: Sequence[Chunk], workers: int) -> list[list[int]]:

@@ -1,0 +1,194 @@
+"""Whisper through faster-whisper (CTranslate2, int8 on the CPU): the default recogniser.
+
+- Silero VAD (an ONNX file inside faster-whisper's wheel) runs first and only the speech it
+  finds is decoded: audio with none (silence, noise, tones) gives no words without Whisper
+  running at all, where Whisper alone invents "you" or "Thank you.".
+- The language is detected on the first 30 s window of speech, from the encoder pass that the
+  transcription needs anyway (`_EncoderReuse` hands it over: the encoder is a fifth of the time).
+  English unless another language is at least `min_language_probability` likely.
+- Greedy decoding by default (beam search is `beam_size`), one temperature fallback; a window
+  whose result still fails the compression-ratio (repetition loops, as on babble) or mean
+  log-probability threshold is dropped, not kept as faster-whisper would. No conditioning on the
+  previous window's text (it carries a loop on); a streamed chunk gets the words known before
+  it as its prompt instead.
+- CTranslate2 releases the GIL while it decodes, so recognition runs in the caller's thread:
+  unlike pocketsphinx, no worker processes.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gesticulate.audio.decode import DEFAULT_SAMPLE_RATE, resample
+from gesticulate.transcript.asr_model import DEFAULT_MODEL_DIR, FALLBACK_HINT, AsrModelError, check_folder, verify_packaged
+from gesticulate.transcript.recognizer import ENGLISH, Recognizer, Transcription
+from gesticulate.transcript.words import Word, normalize_text
+
+WINDOW_FRAMES = 3000  # Whisper's 30 s window, in 10 ms mel frames
+
+
+@dataclass(frozen=True)
+class WhisperConfig:
+    model_dir: Path | None = None  # None: the assembled Whisper base, checked against its published hash
+    threads: int = 2
+    compute_type: str = "int8"  # CTranslate2's fastest on a CPU; "float32" for a model without int8 support
+    beam_size: int = 1  # greedy; 5 is Whisper's beam search (slower, measured in docs/ASR.md)
+    language: str | None = None  # None: detect
+    min_language_probability: float = 0.5  # another language only when at least this likely
+    temperatures: tuple[float, ...] = (0.0, 0.5)  # the first, then one fallback for a failed window
+    compression_ratio_threshold: float = 2.4  # gzip ratio of a window's text: higher is a repetition loop
+    log_prob_threshold: float = -1.0  # mean token log-probability of a window: lower is a guess
+    no_speech_threshold: float = 0.6
+    vad_threshold: float = 0.5  # Silero speech probability
+    vad_min_silence_ms: int = 2000  # shorter pauses stay inside a speech chunk (Whisper wants context)
+    vad_pad_ms: int = 400
+    prompt_words: int = 40  # known words given as the prompt of a streamed chunk
+
+
+class _EncoderReuse:
+    """Stands in for the model's `encode`: the output for features it was primed with is handed back.
+
+    Compared by content, so a hit is always right, and a concurrent take that primes in between
+    only costs a recomputation.
+    """
+
+    def __init__(self, encode: Callable[[np.ndarray], Any]) -> None:
+        self._encode = encode
+        self._primed: tuple[np.ndarray, Any] | None = None
+
+    def prime(self, features: np.ndarray) -> Any:
+        output = self._encode(features)
+        self._primed = (features, output)
+        return output
+
+    def __call__(self, features: np.ndarray) -> Any:
+        primed = self._primed
+        if primed is not None and primed[0].shape == features.shape and np.array_equal(primed[0], features):
+            self._primed = None
+            return primed[1]
+        return self._encode(features)
+
+
+class WhisperRecognizer(Recognizer):
+    engine = "whisper"
+
+    def __init__(self, config: WhisperConfig = WhisperConfig()) -> None:
+        folder = config.model_dir or DEFAULT_MODEL_DIR
+        if config.model_dir is None:
+            verify_packaged(folder)
+        else:
+            check_folder(folder)
+        from faster_whisper import WhisperModel  # imported here: ~0.3 s that only recognition needs
+
+        try:
+            self._model = WhisperModel(str(folder), device="cpu", compute_type=config.compute_type,
+                                       cpu_threads=config.threads, local_files_only=True)
+        except (RuntimeError, ValueError, OSError) as err:  # CTranslate2's message for a damaged or foreign model.bin
+            raise AsrModelError(f"cannot load the Whisper model in {folder} ({err}): {FALLBACK_HINT}") from err
+        self._reuse = _EncoderReuse(self._model.encode)
+        self._model.encode = self._reuse  # faster-whisper calls self.encode for every window
+        self.config = config
+        self.model_dir = folder
+
+    def configured(self, **changes: Any) -> WhisperRecognizer:
+        """The same loaded model with other decoding settings (a beam, a fixed language): nothing is reloaded."""
+        config = replace(self.config, **changes)
+        loaded = ("model_dir", "threads", "compute_type")
+        if any(getattr(config, k) != getattr(self.config, k) for k in loaded):
+            raise ValueError(f"{', '.join(loaded)} are fixed when the model loads: make another WhisperRecognizer")
+        other = copy.copy(self)
+        other.config = config
+        return other
+
+    @property
+    def multilingual(self) -> bool:
+        return bool(self._model.model.is_multilingual)
+
+    def transcribe(self, samples: np.ndarray, rate: int, context: Sequence[Word] = ()) -> Transcription:
+        from faster_whisper.vad import VadOptions, get_speech_timestamps
+
+        cfg = self.config
+        x = resample(samples, rate, DEFAULT_SAMPLE_RATE) if rate != DEFAULT_SAMPLE_RATE else samples
+        x = np.ascontiguousarray(x, dtype=np.float32)
+        vad = VadOptions(threshold=cfg.vad_threshold, min_silence_duration_ms=cfg.vad_min_silence_ms,
+                         speech_pad_ms=cfg.vad_pad_ms)
+        spans = [(int(c["start"]), int(c["end"])) for c in get_speech_timestamps(x, vad, DEFAULT_SAMPLE_RATE)]
+        if not spans:
+            return Transcription([], None, None, self.engine)
+        speech = np.concatenate([x[a:b] for a, b in spans])
+        language, probability = self._language(speech)
+        prompt = " ".join(w.text for w in context[-cfg.prompt_words:]) if cfg.prompt_words else ""
+        segments, _ = self._model.transcribe(
+            speech, language=language, task="transcribe", beam_size=cfg.beam_size, temperature=list(cfg.temperatures),
+            compression_ratio_threshold=cfg.compression_ratio_threshold, log_prob_threshold=cfg.log_prob_threshold,
+            no_speech_threshold=cfg.no_speech_threshold, condition_on_previous_text=False,
+            initial_prompt=prompt or None, word_timestamps=True, vad_filter=False,
+        )
+        clock = _SpeechClock(spans)
+        words: list[Word] = []
+        for segment in segments:  # a generator: decoding happens as it is read
+            if segment.compression_ratio > cfg.compression_ratio_threshold or segment.avg_logprob < cfg.log_prob_threshold:
+                continue
+            for w in segment.words or []:
+                words += split_word(w.word, *clock.original(w.start, w.end))
+        return Transcription(tidy(words, len(x) / DEFAULT_SAMPLE_RATE), language, probability, self.engine)
+
+    def _language(self, speech: np.ndarray) -> tuple[str, float | None]:
+        """The configured language, or the one the first window's encoding says (that encoding kept for decoding)."""
+        if self.config.language:
+            return self.config.language, None
+        if not self.multilingual:
+            return ENGLISH, None
+        from faster_whisper.audio import pad_or_trim
+
+        # The first window exactly as faster-whisper's transcribe cuts it, so the reuse hits.
+        features = self._model.feature_extractor(speech)
+        first = pad_or_trim(features[:, : min(WINDOW_FRAMES, features.shape[-1] - 1)])
+        encoded = self._reuse.prime(first)
+        ranked = [(token[2:-2], float(p)) for token, p in self._model.model.detect_language(encoded)[0]]
+        best, p_best = ranked[0]
+        if best != ENGLISH and p_best >= self.config.min_language_probability:
+            return best, p_best
+        return ENGLISH, dict(ranked).get(ENGLISH, 0.0)
+
+
+class _SpeechClock:
+    """From the time in the concatenated speech chunks back to the time in the audio."""
+
+    def __init__(self, spans: list[tuple[int, int]]) -> None:
+        lengths = np.array([b - a for a, b in spans], dtype=np.int64)
+        self.starts = np.array([a for a, _ in spans], dtype=np.int64)
+        self.offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])  # where each chunk begins in the speech
+        self.ends = self.offsets + lengths
+
+    def original(self, start: float, end: float) -> tuple[float, float]:
+        # One chunk for both ends, the one holding the middle: a word never straddles a removed silence.
+        middle = (start + end) / 2 * DEFAULT_SAMPLE_RATE
+        i = min(int(np.searchsorted(self.ends, middle, side="right")), len(self.ends) - 1)
+        shift = (self.starts[i] - self.offsets[i]) / DEFAULT_SAMPLE_RATE
+        return start + shift, end + shift
+
+
+def split_word(text: str, start: float, end: float) -> list[Word]:
+    """Whisper's word (" Hello,", " well-known") as normalised words, its time shared by their length."""
+    tokens = normalize_text(text)
+    if len(tokens) <= 1:
+        return [Word(t, start, end) for t in tokens]
+    weights = np.cumsum([0] + [len(t) for t in tokens]) / sum(len(t) for t in tokens)
+    edges = start + weights * (end - start)
+    return [Word(t, float(a), float(b)) for t, a, b in zip(tokens, edges[:-1], edges[1:], strict=True)]
+
+
+def tidy(words: list[Word], duration: float) -> list[Word]:
+    """Inside [0, duration], each word starting where or after the previous ends (window overlaps can disagree)."""
+    out: list[Word] = []
+    for w in sorted(words, key=lambda w: w.start):
+        start = min(max(w.start, out[-1].end if out else 0.0), duration)
+        out.append(Word(w.text, start, min(max(w.end, start), duration)))
+    return out

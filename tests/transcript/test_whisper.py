@@ -1,0 +1,141 @@
+from __future__ import annotations
+
+import itertools
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gesticulate.audio.decode import decode_audio
+from gesticulate.transcript.asr_model import AsrModelError
+from gesticulate.transcript.evaluate import score_words
+from gesticulate.transcript.textgrid import read_textgrid
+from gesticulate.transcript.whisper import WhisperConfig, WhisperRecognizer, _EncoderReuse, split_word, tidy
+from gesticulate.transcript.words import Word
+from tests.transcript.speech import RATE, Speech, babble, band, inside, organ, say_in
+
+needs_espeak = pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="espeak-ng (Debian package) makes the speech")
+
+
+def truth(speech: Speech) -> list[Word]:
+    return [Word(t, a, b) for phrase, (a, b) in zip(speech.phrases, speech.spans, strict=True) for t in phrase.split()]
+
+
+def test_hears_the_words_at_their_times(whisper: WhisperRecognizer, speech: Speech) -> None:
+    heard = whisper.transcribe(speech.samples, RATE)
+    assert heard.language == "en" and heard.language_probability is not None and heard.language_probability > 0.5
+    assert score_words(truth(speech), heard.words).wer <= 0.2  # pocketsphinx: < 0.9 is all it manages here
+    assert all(w.text == w.text.lower() and w.text.strip(".,!?") == w.text for w in heard.words)
+    duration = len(speech.samples) / RATE
+    assert all(0 <= w.start <= w.end <= duration for w in heard.words)
+    assert all(a.end <= b.start for a, b in itertools.pairwise(heard.words))
+    assert all(inside(w, speech.spans, slack=0.5) for w in heard.words)
+
+
+def test_resampled_input_keeps_the_clock(whisper: WhisperRecognizer, speech: Speech) -> None:
+    x48 = np.repeat(speech.samples, 3)  # 48 kHz, crudely: the times must come back in seconds
+    words = whisper.recognize(x48, 48000)
+    assert len(words) >= 10 and all(inside(w, speech.spans, slack=0.5) for w in words)
+
+
+@pytest.mark.parametrize("name", ["silence", "hiss", "white noise", "organ", "band"])
+def test_no_words_out_of_ten_seconds_without_speech(whisper: WhisperRecognizer, name: str) -> None:
+    rng = np.random.default_rng(0)
+    n = 10 * RATE
+    makers = {
+        "silence": lambda: np.zeros(n, np.float32),
+        "hiss": lambda: rng.normal(0, 1e-3, n).astype(np.float32),
+        "white noise": lambda: rng.normal(0, 0.1, n).astype(np.float32),
+        "organ": lambda: organ(10),  # these two pass the VAD: Whisper itself must find nothing
+        "band": lambda: band(10),
+    }
+    signal = makers[name]()
+    heard = whisper.transcribe(signal, RATE)
+    assert heard.words == []
+
+
+@needs_espeak
+def test_almost_no_words_out_of_a_minute_of_babble(whisper: WhisperRecognizer) -> None:
+    # Eight talkers at once: the VAD rightly hears speech, and greedy Whisper loops on "I'm going to be a little
+    # bit more careful." 126 times; the compression-ratio and log-probability checks must drop it.
+    heard = whisper.transcribe(babble(60), RATE)
+    assert len(heard.words) <= 3
+
+
+@needs_espeak
+def test_other_languages_are_detected_and_kept_from_the_english_models(whisper: WhisperRecognizer) -> None:
+    german = say_in("Guten Morgen. Ich möchte heute mit dir über das Wetter sprechen, es ist sehr kalt draußen.", "de")
+    heard = whisper.transcribe(german, RATE)
+    assert heard.language == "de" and not heard.is_english
+    assert heard.words and heard.english_words() == []
+    assert "rhythm gestures only" in str(heard.metadata()["notice"])
+    assert whisper.configured(language="en").transcribe(german, RATE).language == "en"  # a language given is kept
+    with pytest.raises(ValueError, match="fixed when the model loads"):
+        whisper.configured(threads=1)
+
+
+def test_a_chunk_is_heard_with_what_came_before(whisper: WhisperRecognizer, speech: Speech) -> None:
+    cut = round((speech.spans[1][1] + speech.spans[2][0]) / 2 * RATE)  # in the pause before the last phrase
+    first = whisper.recognize_chunk(speech.samples[:cut], RATE, 0.0)
+    second = whisper.recognize_chunk(speech.samples[cut:], RATE, cut / RATE, known=first)
+    assert [w.text for w in second] == ["please", "open", "the", "door"]
+    assert all(inside(w, speech.spans[2:], slack=0.5) for w in second)
+
+
+def test_the_language_detection_reuses_the_first_window(whisper: WhisperRecognizer, speech: Speech) -> None:
+    calls: list[tuple[int, ...]] = []
+    reuse = whisper._reuse
+    inner = reuse._encode
+    reuse._encode = lambda f: calls.append(f.shape) or inner(f)
+    try:
+        whisper.transcribe(speech.samples, RATE)  # one window: detection and decoding share one encoder pass
+    finally:
+        reuse._encode = inner
+    assert len(calls) == 1
+
+
+def test_encoder_reuse_matches_by_content() -> None:
+    calls: list[int] = []
+    reuse = _EncoderReuse(lambda f: calls.append(1) or float(f.sum()))
+    a = np.ones((2, 3), np.float32)
+    assert reuse.prime(a) == 6.0 and len(calls) == 1
+    assert reuse(a.copy()) == 6.0 and len(calls) == 1  # handed back
+    assert reuse(a.copy()) == 6.0 and len(calls) == 2  # once only
+    reuse.prime(a)
+    assert reuse(a * 2) == 12.0 and len(calls) == 4
+
+
+def test_words_are_split_and_tidied() -> None:
+    assert split_word(" Hello,", 1.0, 2.0) == [Word("hello", 1.0, 2.0)]
+    assert split_word(" ...", 1.0, 2.0) == []
+    a, b = split_word(" well-known", 1.0, 3.0)
+    assert (a.text, b.text) == ("well", "known") and a.start == 1.0 and a.end == b.start and b.end == 3.0
+    words = tidy([Word("b", 1.0, 1.5), Word("a", -0.2, 1.2), Word("c", 1.4, 9.0)], duration=5.0)
+    assert [w.text for w in words] == ["a", "b", "c"]
+    assert words[0].start == 0.0 and words[1].start == 1.2 and words[2].start == 1.5 and words[2].end == 5.0
+
+
+def test_missing_or_damaged_user_folder(tmp_path: Path) -> None:
+    with pytest.raises(AsrModelError, match=r"no Whisper model folder.*pocketsphinx"):
+        WhisperRecognizer(WhisperConfig(model_dir=tmp_path / "nowhere"))
+    folder = tmp_path / "broken"
+    folder.mkdir()
+    for name in ("config.json", "tokenizer.json", "vocabulary.txt"):
+        (folder / name).write_text("{}")
+    (folder / "model.bin").write_bytes(np.random.default_rng(0).bytes(4096))
+    with pytest.raises(AsrModelError, match=r"cannot load the Whisper model.*pocketsphinx"):
+        WhisperRecognizer(WhisperConfig(model_dir=folder))
+
+
+def test_real_speech_excerpt(whisper: WhisperRecognizer, data_root: Path) -> None:
+    wav, grid = data_root / "beat2" / "2_scott_0_1_1.wav", data_root / "beat2" / "2_scott_0_1_1.TextGrid"
+    if not wav.is_file():
+        pytest.skip(f"{wav} not found")
+    start, end = 1.2, 21.3
+    audio = decode_audio(wav)
+    heard = whisper.recognize(audio.samples[round(start * RATE) : round(end * RATE)], RATE)
+    ref = [w for w in read_textgrid(grid) if start <= w.start and w.end <= end]
+    scores = score_words(ref, [Word(w.text, w.start + start, w.end + start) for w in heard])
+    assert scores.wer < 0.15  # pocketsphinx: about 0.5 (docs/ASR.md)
+    assert np.median(scores.start_errors()) < 0.12
