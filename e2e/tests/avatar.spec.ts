@@ -3,7 +3,6 @@ import { expect, test, type Page } from "@playwright/test";
 import { mixamoGlb } from "./glb";
 import { dist, imagesDir, joint, openViewer, state, type V3 } from "./hook";
 
-const OFFSET_X = 110; // where the app puts the avatar, beside the mannequin
 const JOINTS = ["Hips", "Head", "LeftArm", "LeftHand", "RightForeArm", "RightHand", "LeftHandIndex3", "RightHandThumb3", "LeftFoot"];
 
 /** Largest distance (cm) between the avatar's and the mannequin's joints, in one round trip. */
@@ -12,14 +11,14 @@ async function worstGap(page: Page): Promise<number> {
   return Math.max(
     ...pairs.map(([a, m], i) => {
       if (!a || !m) throw new Error(`no ${JOINTS[i]}`);
-      return dist([a[0] - OFFSET_X, a[1], a[2]] as V3, m as V3);
+      return dist(a as V3, m as V3); // the character stands in the capsule mannequin's place
     }),
   );
 }
 
 test.describe.configure({ timeout: 120_000 });
 
-test("a Mixamo-rigged GLB plays the motion by joint name beside the mannequin", async ({ page }) => {
+test("your own Mixamo-rigged GLB plays the motion by joint name in the mannequin's place", async ({ page }) => {
   const errors = await openViewer(page, "/?quality=high");
   await page.click("#show-samples");
   await page.fill("#sample-filter", "bandai wave-right-hand");
@@ -27,7 +26,8 @@ test("a Mixamo-rigged GLB plays the motion by joint name beside the mannequin", 
   await expect.poll(async () => (await state(page)).numFrames).toBeGreaterThan(10);
 
   await page.setInputFiles("#avatar-input", { name: "mixamo-test.glb", mimeType: "model/gltf-binary", buffer: mixamoGlb(0.5) });
-  await expect.poll(async () => (await state(page)).avatarJoints).toBe(52);
+  await expect.poll(async () => (await state(page)).character).toBe("own:mixamo-test.glb");
+  expect((await state(page)).avatarJoints).toBe(52);
   await expect(page.locator("#avatar-label")).toContainText("mixamo-test.glb");
 
   // Paused at several times: every checked joint of the avatar is where the mannequin's is
@@ -53,6 +53,6 @@ test("a Mixamo-rigged GLB plays the motion by joint name beside the mannequin", 
   // Not a GLB of a rig: a clear message, the avatar stays.
   await page.setInputFiles("#avatar-input", { name: "broken.glb", mimeType: "model/gltf-binary", buffer: Buffer.from("not a glb") });
   await expect(page.locator("#message")).toContainText("broken.glb");
-  expect((await state(page)).avatarJoints).toBe(52);
+  expect((await state(page)).character).toBe("own:mixamo-test.glb");
   expect(errors).toEqual([]);
 });

@@ -1,5 +1,11 @@
 /**
- * An optional avatar: a Mixamo-rigged GLB that plays the take by joint name beside the mannequin.
+ * A character: a rigged GLB (Mixamo, Unreal-mannequin or Quaternius-modular bone names) that
+ * plays the canonical motion by joint name.
+ *
+ * The rest is the skin's bind pose (the inverse bind matrices), not the nodes' pose in the
+ * file: the Quaternius characters are stored mid-idle but bound in a T-pose. Bones whose
+ * canonical parent is another node's (Quaternius hangs the feet off the root for IK, the
+ * legs off the body) are moved under that node, keeping their bind transform.
  *
  * The canonical skeleton's rest frames are world-aligned (T-pose), so its local rotations
  * compose into world rotations G_j. A GLB bone has its own bind frame B_b (any orientation,
@@ -11,14 +17,83 @@
 import * as THREE from "three";
 import type { SkeletonDef } from "./skeleton";
 
+const FINGERS = ["Thumb", "Index", "Middle", "Ring", "Pinky"] as const;
+
+/** Other rigs' bone names (as three's GLTFLoader leaves them: without '.', ':') -> canonical joint. */
+const ALIASES: ReadonlyMap<string, string> = (() => {
+  const m = new Map<string, string>();
+  // Unreal mannequin (UE4 / Quaternius UAL): pelvis, spine_01..03, clavicle_l, index_01_l, ...
+  Object.entries({ pelvis: "Hips", spine_01: "Spine", spine_02: "Spine1", spine_03: "Spine2", neck_01: "Neck", head: "Head" }).forEach(([k, v]) => m.set(k, v));
+  // Quaternius modular characters: Abdomen, Torso, Chest, Shoulder.L, Wrist.L, ...
+  Object.entries({ Abdomen: "Spine", Torso: "Spine1", Chest: "Spine2" }).forEach(([k, v]) => m.set(k, v));
+  for (const [s, side] of [["l", "Left"], ["r", "Right"]] as const) {
+    const S = s.toUpperCase();
+    const limbs: [string, string, string][] = [
+      ["clavicle", "Shoulder", "Shoulder"], ["upperarm", "UpperArm", "Arm"], ["lowerarm", "LowerArm", "ForeArm"], ["hand", "Wrist", "Hand"],
+      ["thigh", "UpperLeg", "UpLeg"], ["calf", "LowerLeg", "Leg"], ["foot", "Foot", "Foot"], ["ball", "", "ToeBase"],
+    ];
+    for (const [unreal, modular, canon] of limbs) {
+      m.set(`${unreal}_${s}`, `${side}${canon}`);
+      if (modular) m.set(`${modular}${S}`, `${side}${canon}`);
+    }
+    for (const f of FINGERS) {
+      for (const k of [1, 2, 3]) {
+        m.set(`${f.toLowerCase()}_0${k}_${s}`, `${side}Hand${f}${k}`);
+        // Modular fingers start with a metacarpal (Index1.L): the knuckle is Index2.L. Thumbs have none.
+        m.set(`${f}${f === "Thumb" ? k : k + 1}${S}`, `${side}Hand${f}${k}`);
+      }
+    }
+  }
+  return m;
+})();
+
 /**
  * The canonical joint a GLB node name stands for, or null. Mixamo names bones
- * `mixamorig:Hips`; three's GLTFLoader sanitises node names (drops the ':'), so the
- * same bone also arrives as `mixamorigHips`. Plain `Hips` and `mixamorig1:`-style prefixes too.
+ * `mixamorig:Hips`; three's GLTFLoader sanitises node names (drops ':' and '.'), so the
+ * same bone also arrives as `mixamorigHips`. Plain `Hips` and `mixamorig1:`-style prefixes too,
+ * and the Unreal-mannequin (`upperarm_l`) and Quaternius-modular (`UpperArm.L`) names.
  */
 export function canonicalBoneName(name: string, canonical: ReadonlySet<string> | ReadonlyMap<string, unknown>): string | null {
   const bare = name.replace(/^mixamorig\d*[:_]?/i, "");
-  return canonical.has(bare) ? bare : null;
+  if (canonical.has(bare)) return bare;
+  const alias = ALIASES.get(bare.replace(/[.:]/g, ""));
+  return alias !== undefined && canonical.has(alias) ? alias : null;
+}
+
+/** Put every skinned mesh's bones in the pose the mesh was bound in (bone world = inverse bind matrix). */
+export function restoreBindPose(model: THREE.Object3D): void {
+  model.updateMatrixWorld(true);
+  const bind = new Map<THREE.Object3D, THREE.Matrix4>();
+  model.traverse((o) => {
+    const mesh = o as THREE.SkinnedMesh;
+    if (!mesh.isSkinnedMesh) return;
+    mesh.skeleton.bones.forEach((b, i) => {
+      const inv = mesh.skeleton.boneInverses[i];
+      // three skins with bindMatrixInverse · boneWorld · boneInverse · bindMatrix: the identity when boneWorld = boneInverse⁻¹.
+      if (inv && !bind.has(b)) bind.set(b, inv.clone().invert());
+    });
+  });
+  const local = new THREE.Matrix4();
+  // Pre-order: a parent is posed (and its world matrix updated) before its children.
+  model.traverse((o) => {
+    const world = bind.get(o);
+    if (!world) return;
+    local.copy(o.parent ? o.parent.matrixWorld : new THREE.Matrix4()).invert().multiply(world);
+    local.decompose(o.position, o.quaternion, o.scale);
+    o.updateMatrixWorld(true);
+  });
+}
+
+/** Move each mapped bone under its canonical parent's bone when it hangs elsewhere (keeping its world transform). */
+function reparentToCanonical(map: BoneMap, skeleton: SkeletonDef): void {
+  for (const j of skeleton.joints) {
+    const node = map.byJoint.get(j.name);
+    const parent = map.byJoint.get(skeleton.joints[j.parent]?.name ?? "");
+    if (!node || !parent) continue;
+    let above = node.parent;
+    while (above && above !== parent) above = above.parent;
+    if (!above) parent.attach(node);
+  }
 }
 
 export interface BoneMap {
@@ -65,6 +140,22 @@ function frameChildren(skeleton: SkeletonDef, j: number): number[] {
   return main === undefined ? [] : [main, ...kids.filter((k) => k !== main)];
 }
 
+/**
+ * Two children whose difference is the joint's sideways axis: left minus right (hips: the
+ * thighs, chest: the clavicles), index minus pinky (hands). Rigs place such side branches
+ * very differently (Unreal's clavicles sit 8 cm in front of the spine), so the plane of the
+ * main child and one side branch can turn the frame a quarter turn; the axis between a
+ * pair does not.
+ */
+function lateralPair(skeleton: SkeletonDef, j: number): [number, number] | null {
+  const kids = skeleton.children[j] ?? [];
+  const find = (re: RegExp) => kids.find((k) => re.test(skeleton.joints[k]?.name ?? ""));
+  const left = find(/^Left(UpLeg|Shoulder)$/), right = find(/^Right(UpLeg|Shoulder)$/);
+  if (left !== undefined && right !== undefined) return [left, right];
+  const index = find(/HandIndex1$/), pinky = find(/HandPinky1$/);
+  return index !== undefined && pinky !== undefined ? [index, pinky] : null;
+}
+
 interface Node {
   readonly node: THREE.Object3D;
   /** Index in `nodes` of the parent, -1 for the top bone. */
@@ -99,12 +190,15 @@ export class Avatar {
   ) {
     this.object.name = "avatar";
     this.object.add(model);
+    restoreBindPose(model);
     this.object.updateMatrixWorld(true);
     this.map = mapBones(model, skeleton);
     const hips = this.map.byJoint.get(skeleton.joints[0]?.name ?? "Hips");
-    if (!hips) throw new Error("the model has no Hips bone (Mixamo names expected, e.g. mixamorig:Hips)");
+    if (!hips) throw new Error("the model has no hips bone (Mixamo, Unreal-mannequin or Quaternius names expected, e.g. mixamorig:Hips, pelvis)");
     this.hips = hips;
-    if (this.map.byJoint.size < 10) throw new Error(`only ${this.map.byJoint.size} of the model's bones have Mixamo names`);
+    if (this.map.byJoint.size < 10) throw new Error(`only ${this.map.byJoint.size} of the model's bones have known names`);
+    reparentToCanonical(this.map, skeleton);
+    this.object.updateMatrixWorld(true);
 
     // Everything below in the avatar's own space (this.object at identity).
     const inv = new THREE.Matrix4().copy(this.object.matrixWorld).invert();
@@ -148,13 +242,20 @@ export class Avatar {
     const bind = quatOf(node);
     const origin = posOf(node);
     const pairs: [THREE.Vector3, THREE.Vector3][] = [];
+    const mapped = (c: number) => this.map.byJoint.get(this.skeleton.joints[c]?.name ?? "");
     for (const c of frameChildren(this.skeleton, joint)) {
-      const child = this.map.byJoint.get(this.skeleton.joints[c]?.name ?? "");
+      const child = mapped(c);
       const def = this.skeleton.joints[c];
       if (!child || !def) continue;
       const a = posOf(child).sub(origin);
       if (a.lengthSq() > 1e-12) pairs.push([a, new THREE.Vector3(...def.offset)]);
       if (pairs.length === 2) break;
+    }
+    const lateral = lateralPair(this.skeleton, joint);
+    const [l0, l1] = lateral ?? [-1, -1];
+    const [n0, n1, d0, d1] = [mapped(l0), mapped(l1), this.skeleton.joints[l0], this.skeleton.joints[l1]];
+    if (pairs.length === 2 && n0 && n1 && d0 && d1) {
+      pairs[1] = [posOf(n0).sub(posOf(n1)), new THREE.Vector3(...d0.offset).sub(new THREE.Vector3(...d1.offset))];
     }
     // A leaf joint (head, fingertip, toe): its end bone (Mixamo's HeadTop_End, ...) against the end site.
     const site = this.skeleton.joints[joint]?.endSite;

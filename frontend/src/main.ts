@@ -1,7 +1,9 @@
 /** Wiring: views (Speak, Takes, Library, Samples), URL routing, file drops, kiosk mode, test hook. */
 import "./style.css";
-import { fetchHealth } from "./api";
-import { loadAvatar } from "./avatar";
+import { fetchHealth, fetchSampleMotion } from "./api";
+import { IDLE_SAMPLE, idleLoop } from "./idle";
+import { parseMotion } from "./motionJson";
+import { CharacterPicker, characterFromSearch, choiceLabel } from "./characterPicker";
 import { el, errorText, messenger } from "./dom";
 import { kioskOptions } from "./kiosk";
 import { KioskMode } from "./kioskMode";
@@ -106,34 +108,17 @@ function loadFromHash(): void {
 }
 window.addEventListener("hashchange", loadFromHash);
 
-// ---- files: chosen or dropped anywhere ------------------------------------------------
+// ---- characters, and files chosen or dropped anywhere ------------------------------------
 
-async function openAvatar(file: File): Promise<void> {
-  const label = el("avatar-label");
-  try {
-    const avatar = await loadAvatar(await file.arrayBuffer(), canonicalSkeleton, 110);
-    viewer.setAvatar(avatar);
-    label.textContent = `Avatar: ${file.name}`;
-    el("avatar-hint").textContent = `${avatar.mappedJoints} of ${canonicalSkeleton.joints.length} joints mapped · drop another to replace it`;
-    if (avatar.map.missing.length) console.info(`avatar: no bones for ${avatar.map.missing.join(", ")}`);
-  } catch (e) {
-    showMessage(`Could not use ${file.name} as an avatar: ${errorText(e)}`);
-  }
-}
+const characters = new CharacterPicker(viewer, showMessage);
 
 function openFile(file: File): void {
   const kind = classifyFile(file.name, file.type);
   if (kind === "bvh" || kind === "motion-json") void samples.loadFile(file);
-  else if (kind === "avatar") void openAvatar(file);
+  else if (kind === "avatar") void characters.openOwn(file);
   else void speak.upload(file); // audio, or a clear "not an audio file" message
 }
 enableWindowDrop(el("drop-hint"), openFile);
-el<HTMLInputElement>("avatar-input").addEventListener("change", (ev) => {
-  const input = ev.target as HTMLInputElement;
-  const file = input.files?.[0];
-  if (file) void openAvatar(file);
-  input.value = "";
-});
 
 // ---- start ----------------------------------------------------------------------------
 
@@ -155,13 +140,25 @@ installTestHook({
       firstFrameAt: viewer.firstFrameAt,
       kiosk: kioskMode?.state ?? null,
       avatarJoints: viewer.avatarJoints,
+      character: choiceLabel(characters.current),
+      idle: viewer.idling,
       pixelRatio: viewer.stage.pixelRatio,
     };
   },
   jointWorldPosition: (name) => viewer.mannequin.jointWorldPosition(name),
   samplePose: (t) => viewer.sampleAt(t),
   avatarJointWorldPosition: (name) => viewer.avatarJointWorldPosition(name),
+  lookAt: (name, distance) => viewer.lookAtJoint(name, distance),
 });
+
+/** The idle loop from the real speaker's capture; without it (no data on the server) the rest pose stays. */
+async function loadIdle(): Promise<void> {
+  try {
+    viewer.setIdle(idleLoop(parseMotion(await fetchSampleMotion(IDLE_SAMPLE), canonicalSkeleton), canonicalSkeleton));
+  } catch (e) {
+    console.info(`no idle loop: ${errorText(e)}`);
+  }
+}
 
 async function init(): Promise<void> {
   const status = el("server-status");
@@ -175,6 +172,8 @@ async function init(): Promise<void> {
       status.dataset.ok = "false";
     });
   if (!kiosk.enabled) void takeList.refresh();
+  void characters.choose(characterFromSearch(location.search));
+  void loadIdle();
   await samples.init();
   if (!kiosk.enabled) loadFromHash();
 }

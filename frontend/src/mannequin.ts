@@ -207,6 +207,11 @@ export class Mannequin {
     return [this.scratch.x, this.scratch.y, this.scratch.z];
   }
 
+  /** The pose now, as `setPose` takes it (for a character that joins mid-pose). */
+  currentPose(): { root: number[]; quats: number[] } {
+    return { root: (this.bones[0] as THREE.Bone).position.toArray(), quats: this.bones.flatMap((b) => b.quaternion.toArray()) };
+  }
+
   /** Root (Hips) world position, for the camera to follow. */
   rootWorldPosition(target: THREE.Vector3): THREE.Vector3 {
     return (this.bones[0] as THREE.Bone).getWorldPosition(target);

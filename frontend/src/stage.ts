@@ -30,8 +30,6 @@ export const VIEWS = {
   body: { lookY: 92, offset: [130, 48, 400] },
   /** Chest up, nearly frontal and closer, so hands and fingers read (framing.fitBox uses its direction). */
   gesture: { lookY: 128, offset: [55, 12, 190] },
-  /** The body and an avatar beside it (the look point between them). */
-  pair: { lookY: 88, offset: [120, 60, 560] },
   /** Kiosk: the whole body standing higher in the picture, clear of the big button below. */
   kiosk: { lookY: 62, offset: [110, 40, 470] },
 } as const;
@@ -158,10 +156,10 @@ export class Stage {
   /** True once the user has orbited or zoomed since the last `frame()`. */
   userMoved = false;
 
-  /** Put the camera at a preset view of the body whose root is at `root` (x/z used), `shiftX` cm to its side. */
-  frame(view: ViewName, root: THREE.Vector3 = new THREE.Vector3(), shiftX = 0): void {
+  /** Put the camera at a preset view of the body whose root is at `root` (x/z used). */
+  frame(view: ViewName, root: THREE.Vector3 = new THREE.Vector3()): void {
     const { lookY, offset } = VIEWS[view];
-    const x = root.x + shiftX; // look beside the body (e.g. between it and an avatar)
+    const x = root.x;
     const target = new THREE.Vector3(x, lookY, root.z);
     const position = new THREE.Vector3(x + offset[0], lookY + offset[1], root.z + offset[2]);
     this.place({ target, position }, root);

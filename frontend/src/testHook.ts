@@ -8,8 +8,10 @@
  *                               (the index fingertip).
  *   samplePose(t)            -> the current motion's pose at time t without showing it:
  *                               { root: [x, y, z], quats: [x, y, z, w, ...] } (skeleton order), or null.
- *   avatarJointWorldPosition(name) -> like jointWorldPosition, for the dropped GLB avatar's bone
- *                               of that canonical joint (null without an avatar or bone).
+ *   avatarJointWorldPosition(name) -> like jointWorldPosition, for the character's bone
+ *                               of that canonical joint (null for the capsules or without that bone).
+ *   lookAt(name, distance)   -> the one call that changes the page: a camera close-up of a joint
+ *                               (for pictures of the hands); false for an unknown joint.
  */
 export interface ViewerState {
   /** Animation time: the time of the pose on screen, seconds. */
@@ -36,8 +38,12 @@ export interface ViewerState {
   readonly kiosk: string | null;
   /** The stage's pixel ratio now (lowered on software WebGL to keep the frame rate). */
   readonly pixelRatio: number;
-  /** Number of joints the avatar plays, 0 without one. */
+  /** Number of joints the avatar plays, 0 without one (the capsule mannequin). */
   readonly avatarJoints: number;
+  /** The character on the stage: a bundled id ("mannequin-f"), "capsules", or "own:<file name>". */
+  readonly character: string;
+  /** True while nothing is loaded and the idle loop plays. */
+  readonly idle: boolean;
 }
 
 export interface GesticulateHook {
@@ -45,6 +51,7 @@ export interface GesticulateHook {
   jointWorldPosition(name: string): [number, number, number] | null;
   samplePose(time: number): { root: number[]; quats: number[] } | null;
   avatarJointWorldPosition(name: string): [number, number, number] | null;
+  lookAt(name: string, distance: number): boolean;
 }
 
 declare global {

@@ -1,6 +1,9 @@
 /**
- * The stage and its playback: mannequin (and optional avatar) on the three.js stage, the player,
- * the transport that picks the clock, the control bar, the keyboard and the render loop.
+ * The stage and its playback: the character (a skinned avatar, or the capsule mannequin) on
+ * the three.js stage, the player, the transport that picks the clock, the control bar, the
+ * keyboard and the render loop. The capsule mannequin is always posed (the test hook and the
+ * camera read it) but hidden while an avatar stands in its place. With nothing loaded, the
+ * idle loop (idle.ts) plays on the wall clock: the character never stands in the T-pose.
  */
 import * as THREE from "three";
 import type { Avatar } from "./avatar";
@@ -14,6 +17,8 @@ import { Player, samplePose } from "./player";
 import { formatTime } from "./sampleList";
 import { canonicalSkeleton } from "./skeleton";
 import { Stage, type ViewName } from "./stage";
+
+const IDLE_TITLE = "Waiting for speech · idle";
 
 export interface LoadOptions {
   /** "gesture": frame what the upper body sweeps (library units). */
@@ -29,6 +34,10 @@ export class Viewer {
   readonly player: Player;
   readonly transport: Transport;
   private avatar: Avatar | null = null;
+  /** The loop shown while nothing is loaded (null until it arrived: rest pose). */
+  private idle: Motion | null = null;
+  private readonly idleRoot = new Float32Array(3);
+  private idleQuats = new Float32Array(0);
   private readonly ui = {
     viewport: el<HTMLDivElement>("viewport"),
     nowPlaying: el<HTMLDivElement>("now-playing"),
@@ -82,6 +91,7 @@ export class Viewer {
       const dt = Math.min((now - last) / 1000, 0.1);
       last = now;
       this.transport.tick(dt);
+      if (!this.player.current && this.idle) this.showIdle(now / 1000);
       const root = this.mannequin.rootWorldPosition(this.rootPos);
       if (this.ui.follow.checked) this.stage.follow(root);
       this.stage.groundAt(root);
@@ -141,7 +151,7 @@ export class Viewer {
     this.player.unload();
     this.mannequin.restPose();
     this.avatar?.setPose([0, 95, 0], canonicalSkeleton.joints.flatMap(() => [0, 0, 0, 1]));
-    this.title = "Rest pose";
+    this.title = this.idle ? IDLE_TITLE : "Rest pose";
     this.ui.nowPlaying.textContent = this.title;
     this.ui.seek.disabled = this.ui.play.disabled = true;
     this.framing = this.defaultFraming;
@@ -150,20 +160,43 @@ export class Viewer {
     this.updateControls();
   }
 
+  /** The loop to show while nothing is loaded. */
+  setIdle(motion: Motion | null): void {
+    this.idle = motion;
+    this.idleQuats = new Float32Array(motion ? motion.numJoints * 4 : 0);
+    if (!this.player.current) this.unload();
+  }
+
+  get idling(): boolean {
+    return !this.player.current && this.idle !== null;
+  }
+
+  private showIdle(seconds: number): void {
+    const m = this.idle as Motion;
+    samplePose(m, seconds % m.duration, this.idleRoot, this.idleQuats);
+    this.mannequin.setPose(this.idleRoot, this.idleQuats);
+    this.avatar?.setPose(this.idleRoot, this.idleQuats);
+  }
+
   /** The title line, e.g. while loading. */
   status(text: string | null): void {
     this.ui.nowPlaying.textContent = text ?? this.title;
   }
 
+  /** Stand `avatar` in the mannequin's place; null: the capsule mannequin. */
   setAvatar(avatar: Avatar | null): void {
     if (this.avatar) this.stage.scene.remove(this.avatar.object);
     this.avatar = avatar;
+    this.mannequin.object.visible = avatar === null;
     if (avatar) {
       this.stage.scene.add(avatar.object);
-      // Pose it at once (paused or not) and show both.
+      // Pose it at once (paused or not).
       if (this.player.current) this.transport.seek(this.player.state.time);
+      else {
+        const pose = this.mannequin.currentPose();
+        avatar.setPose(pose.root, pose.quats);
+      }
     }
-    this.reframe();
   }
 
   avatarJointWorldPosition(name: string): [number, number, number] | null {
@@ -189,11 +222,21 @@ export class Viewer {
   /** Put the camera where it shows what plays: the fitted gesture box, or a preset. */
   frameCurrent(): void {
     const root = this.mannequin.rootWorldPosition(this.rootPos);
-    if (this.avatar && this.framing === "body") return this.stage.frame("pair", root, this.avatar.object.position.x / 2);
     if (this.framing !== "gesture" || !this.box) return this.stage.frame(this.framing, root);
     const box = this.box.clone().translate(new THREE.Vector3(root.x, 0, root.z));
     const fit = fitBox(box, { fov: this.stage.camera.fov, ...this.stage.size, direction: this.stage.viewDirection("gesture"), insets: this.insets(), minDistance: 150 });
     this.stage.place(fit, root);
+  }
+
+  /** A close-up: the camera `distance` cm in front of (+Z) and a little above a joint of the character, looking at it. */
+  lookAtJoint(name: string, distance: number): boolean {
+    const p = this.avatar?.jointWorldPosition(name) ?? this.mannequin.jointWorldPosition(name);
+    if (!p) return false;
+    const target = new THREE.Vector3(...p);
+    this.ui.follow.checked = false;
+    this.stage.place({ target, position: target.clone().add(new THREE.Vector3(0.25 * distance, 0.2 * distance, distance)) }, this.mannequin.rootWorldPosition(this.rootPos));
+    this.stage.userMoved = true;
+    return true;
   }
 
   /** Re-frame after the room around the body changed (the card opened or closed). */

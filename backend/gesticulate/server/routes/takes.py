@@ -1,4 +1,4 @@
-"""``/api/takes``: make a take from uploaded speech, follow it, fetch its motion, BVH and audio, delete it."""
+"""``/api/takes``: make a take from uploaded speech, follow it, fetch its motion, BVH, GLB and audio, delete it."""
 
 from __future__ import annotations
 
@@ -14,12 +14,15 @@ from fastapi.responses import FileResponse, StreamingResponse
 from starlette.concurrency import run_in_threadpool
 
 from gesticulate.audio.decode import AudioDecodeError, decode_audio
+from gesticulate.formats.gltf import CANONICAL, GltfError, take_glb
+from gesticulate.formats.motion_json import motion_from_json
 from gesticulate.pipeline import SynthesisError, SynthesisRequest
 from gesticulate.server.deps import LimiterDep, PoolDep, SettingsDep, StoreDep
 from gesticulate.server.schemas import TAKE_FORM, Take, TakeList, errors
 from gesticulate.server.store import AUDIO_FILE, BVH_FILE, MOTION_FILE, TakeStore, new_take_id, utc_now, valid_take_id
 from gesticulate.server.uploads import FormError, check_request_head, read_take_form
 from gesticulate.server.worker import TakePool
+from gesticulate.skeleton import canonical_skeleton
 
 FINAL = ("done", "failed")
 _POLL_S = 0.1
@@ -155,6 +158,21 @@ def take_motion(take_id: str, store: StoreDep) -> FileResponse:
 def take_bvh(take_id: str, store: StoreDep) -> FileResponse:
     path = finished_file(store, take_id, BVH_FILE)
     return FileResponse(path, media_type="text/plain; charset=utf-8", filename=f"{take_id}.bvh")
+
+
+@router.get("/{take_id}/glb", response_class=Response, responses={
+    200: {"content": {"model/gltf-binary": {}}, "description": "the take as glTF 2.0 binary: 30 fps quaternion channels and "
+          "the hips' translation, on the canonical skeleton (a skinned stick figure) or a bundled character"},
+    **errors(404, 409, 422)})
+def take_glb_file(take_id: str, store: StoreDep, avatar: str = CANONICAL) -> Response:
+    """``avatar``: ``canonical``, or a bundled character's id (``mannequin-f``, ``woman-casual``, ...)."""
+    motion = motion_from_json(json.loads(finished_file(store, take_id, MOTION_FILE).read_text()), canonical_skeleton())
+    try:
+        data = take_glb(motion, avatar)
+    except GltfError as e:
+        raise HTTPException(422, str(e)) from None
+    name = f"{take_id}.glb" if avatar == CANONICAL else f"{take_id}-{avatar}.glb"
+    return Response(data, media_type="model/gltf-binary", headers={"Content-Disposition": f'attachment; filename="{name}"'})
 
 
 @router.get("/{take_id}/audio", response_class=FileResponse, responses={
