@@ -64,8 +64,9 @@ def decode_audio(
     if isinstance(data, bytes | bytearray | memoryview):
         if len(data) == 0:
             raise AudioDecodeError("the file is empty")
-        source: str | io.BytesIO = io.BytesIO(bytes(data))
-        declared_wav_s = _wav_declared_seconds(io.BytesIO(source.getbuffer()))
+        raw = bytes(data)
+        source: str | io.BytesIO = io.BytesIO(raw)
+        declared_wav_s = _wav_declared_seconds(io.BytesIO(raw))
     else:
         path = Path(data)
         if not path.is_file():

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gesticulate.diffusion.config import GeneratorConfig
+
+if TYPE_CHECKING:
+    from gesticulate.diffusion.model import Denoiser
 
 INPUTS = ("x_t", "t", "audio", "text", "seed", "style", "keep")
 
@@ -25,7 +29,7 @@ def example_inputs(cfg: GeneratorConfig, batch: int = 2) -> dict[str, np.ndarray
     }
 
 
-def export_denoiser(model: object, cfg: GeneratorConfig, path: Path) -> Path:
+def export_denoiser(model: Denoiser, cfg: GeneratorConfig, path: Path) -> Path:
     """Fixed window length (the sampler tiles runs by windows), dynamic batch."""
     import torch
 
@@ -41,7 +45,7 @@ def export_denoiser(model: object, cfg: GeneratorConfig, path: Path) -> Path:
 class TorchDenoise:
     """Calls the torch model with the ONNX session's numpy interface (for parity tests)."""
 
-    def __init__(self, model: object) -> None:
+    def __init__(self, model: Denoiser) -> None:
         self.model = model
 
     def __call__(self, inputs: dict[str, np.ndarray]) -> np.ndarray:

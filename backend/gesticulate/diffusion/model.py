@@ -131,6 +131,11 @@ class Denoiser(nn.Module):
     [audio, text, style, seed]: 0 replaces that condition by its learned "none".
     """
 
+    # Buffers made by register_buffer in __init__, declared so that they type as tensors.
+    local_bias: Tensor
+    positions: Tensor
+    alphas_cumprod: Tensor
+
     def __init__(self, cfg: GeneratorConfig) -> None:
         super().__init__()
         self.cfg = cfg

@@ -6,6 +6,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
+from typing import Any
 
 from gesticulate.paths import FRONTEND_DIST, MODELS_DIR, default_data_root
 
@@ -62,7 +63,8 @@ class Settings:
         """The defaults, then the environment variables, then `overrides` (command-line flags)."""
         env = os.environ if environ is None else environ
         base = cls(home=default_home(env))
-        values: dict[str, object] = {}
+        # Any: each value has its own field's type (_parse follows the field's default), unknown to mypy here.
+        values: dict[str, Any] = {}
         for f in fields(cls):
             name = f.metadata.get("env")
             if name and env.get(name, "") != "":

@@ -53,7 +53,7 @@ def valid_take_id(take_id: str) -> bool:
     return TAKE_ID.fullmatch(take_id) is not None
 
 
-def write_atomic(path: Path, write: Callable[[Path], None]) -> None:
+def write_atomic(path: Path, write: Callable[[Path], object]) -> None:
     """Let `write` fill a temporary file beside `path`, flush it to disk, then move it into place."""
     tmp = path.with_name(path.name + _TMP_SUFFIX)
     try:

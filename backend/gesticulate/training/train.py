@@ -12,6 +12,7 @@ import os
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,6 +22,9 @@ from gesticulate.diffusion.scheduler import DDIMScheduler
 from gesticulate.paths import BUILD_DIR, MODELS_DIR, REPO_ROOT
 from gesticulate.training.data import Clip, load_bandai_clips, load_beat2_folder, load_beat_folder, mirrored, split_clip
 from gesticulate.training.pairing import PairedSpeech
+
+if TYPE_CHECKING:
+    from gesticulate.diffusion.model import Denoiser
 
 DEFAULT_OUT = MODELS_DIR / "generator"
 DEFAULT_CHECKPOINT_DIR = BUILD_DIR / "generator"
@@ -225,7 +229,7 @@ def repo_relative(tc: TrainConfig) -> dict:
 
 
 def save(
-    model: object, cfg: GeneratorConfig, tc: TrainConfig, normalizer: Normalizer, basis: MotionBasis | None, result: TrainResult
+    model: Denoiser, cfg: GeneratorConfig, tc: TrainConfig, normalizer: Normalizer, basis: MotionBasis | None, result: TrainResult
 ) -> None:
     """Checkpoint + config in the checkpoint folder; ONNX + config + normaliser (+ basis) in the model folder."""
     import torch

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -13,6 +14,8 @@ from gesticulate.diffusion.representation import MotionBasis, Normalizer
 from gesticulate.text.encoder import EMBED_DIM
 from gesticulate.training.data import Clip
 from gesticulate.training.pairing import PairedSpeech, pick_weights, warp_motion
+
+_Scalar = TypeVar("_Scalar", bound=np.generic)
 
 
 @dataclass
@@ -25,11 +28,11 @@ class Batch:
     keep: NDArray[np.float32]  # (B, 4): audio, text, style, seed
 
 
-def _window(a: NDArray, start: int, length: int, pad_edge: bool) -> NDArray:
+def _window(a: NDArray[_Scalar], start: int, length: int, pad_edge: bool) -> NDArray[_Scalar]:
     part = a[start : start + length]
     if len(part) < length:
         # Short takes: hold the last pose (motion) or silence (speech, text) to fill the window.
-        mode = "edge" if pad_edge else "constant"
+        mode: Literal["edge", "constant"] = "edge" if pad_edge else "constant"
         part = np.pad(part, [(0, length - len(part))] + [(0, 0)] * (a.ndim - 1), mode=mode)
     return part
 
@@ -105,7 +108,7 @@ class WindowSampler:
                 if clip.text is not None:
                     text[b] = _window(clip.text, start, w, pad_edge=False)
                     keep[b, 1] = float(rng.random() >= cfg.p_drop_text)
-            z = self.normalizer.encode(window)
+            z = self.normalizer.encode(np.asarray(window, dtype=np.float64))  # as numpy promoted it
             x0[b] = z if self.basis is None else self.basis.encode(z)
             label = clip.style if clip.style is not None else ("normal" if is_speech and rng.random() < 0.5 else None)
             if label is not None and label in self.style_embeddings:
