@@ -49,6 +49,14 @@ class Skeleton:
     def children(self, joint: int) -> list[int]:
         return [j for j, p in enumerate(self.parents) if p == joint]
 
+    def subtree(self, joint: int) -> list[int]:
+        """The joint and every joint below it (parents come before children in a skeleton)."""
+        inside = {joint}
+        for j, p in enumerate(self.parents):
+            if p in inside:
+                inside.add(j)
+        return sorted(inside)
+
     def bone_tip(self, joint: int) -> NDArray[np.float64] | None:
         """Offset that a joint's bone points along: its first child, else its end site."""
         kids = self.children(joint)

@@ -27,9 +27,9 @@ feats = audio_features(wave)
 words = [Word("I", 0.2, 0.4), Word("am", 0.4, 0.6), Word("so", 0.6, 0.9), Word("tired", 0.9, 1.5)]
 cond, choice = build_conditions(feats, words, "energetic", None, enc, FPS)
 rng = np.random.default_rng(3)
-m = gen.decode_motion(generate_around(gen, cond, [], len(feats), gen.seed_features(None), 4, rng))
+m = gen.decode_motion(generate_around(gen, cond, [], len(feats), gen.seed_features(None), 4, rng)[0])
 cond2, _ = build_conditions(feats[:60], words, "energetic", 0.5, enc, FPS)
-m2 = gen.decode_motion(generate_around(gen, cond2, [], 60, gen.seed_features(m.slice(0, 40)), 4, rng))
+m2 = gen.decode_motion(generate_around(gen, cond2, [], 60, gen.seed_features(m.slice(0, 40)), 4, rng)[0])
 print(json.dumps({"frames": m.num_frames, "gamma": choice.gamma, "inverted": choice.inverted_prompt,
                   "finite": bool(np.isfinite(m.rotations).all() and np.isfinite(m2.rotations).all()),
                   "frames2": m2.num_frames, "torch": "torch" in sys.modules}))

@@ -12,7 +12,8 @@ from gesticulate.audio.decode import DecodedAudio
 from gesticulate.audio.features import audio_features, normalize
 from gesticulate.blending.clips import known_frames
 from gesticulate.blending.seams import SeamConfig, join_seams, seam_frames
-from gesticulate.blending.smoothness import peak_acceleration_near, reference_acceleration
+from gesticulate.blending.smoothness import joint_accelerations, peak_acceleration_near, reference_acceleration
+from gesticulate.diffusion.representation import upper_body_channels
 from gesticulate.diffusion.sampler import Conditions
 from gesticulate.importers.catalog import find_takes
 from gesticulate.motion.motion import Motion
@@ -20,6 +21,7 @@ from gesticulate.motion.rotations import quat_angle, quat_conjugate, quat_multip
 from gesticulate.pipeline import Synthesizer
 from gesticulate.pipeline.compose import generate_around, place_clips
 from gesticulate.retrieval.inference import Placement
+from gesticulate.skeleton import canonical_skeleton
 
 SECONDS = 30
 
@@ -65,9 +67,10 @@ def composed(synthesizer: Synthesizer, conditions: Conditions) -> list[dict[str,
         clips = place_clips(layout(synthesizer, seed), synthesizer.library, gen, n, 8)
         start = gen.seed_features(None)
         rng = np.random.default_rng(seed)
-        generated = generate_around(gen, conditions, clips, n, start, 20, rng)
+        generated, clips = generate_around(gen, conditions, clips, n, start, 20, rng)
         runs.append({
             "clips": clips,
+            "generated": generated,
             "resampled": join_seams(gen, conditions, generated, clips, start, rng),
             "crossfade": join_seams(gen, conditions, generated, clips, start, rng, SeamConfig(resample=False)),
         })
@@ -93,13 +96,33 @@ def test_seams_are_as_smooth_as_the_training_motion(
 
 
 def test_each_unit_shows_at_its_one_third_point(synthesizer: Synthesizer, composed: list[dict[str, object]]) -> None:
+    sk = canonical_skeleton()
+    upper = sk.subtree(sk.index("Spine"))
     for run in composed:
         motion = to_motion(synthesizer, run["resampled"])  # type: ignore[arg-type]
         for clip in run["clips"]:  # type: ignore[attr-defined]
             unit = to_motion(synthesizer, clip.features)
             k = clip.third - clip.start
             angles = quat_angle(quat_multiply(quat_conjugate(motion.rotations[clip.third]), unit.rotations[k]))
-            assert np.degrees(angles.max()) < 0.5, clip.placement.unit
+            assert np.degrees(angles[upper].max()) < 0.5, clip.placement.unit
+
+
+def test_units_leave_the_stance_to_the_generated_motion(
+    synthesizer: Synthesizer, composed: list[dict[str, object]],
+) -> None:
+    """Legs and root do not jump where a unit starts or ends: no more than the generated motion's own p99 there."""
+    sk = canonical_skeleton()
+    lower = [j for j in range(sk.num_joints) if j not in set(sk.subtree(sk.index("Spine")))]
+    peaks, own = [], []
+    for run in composed:
+        motion = to_motion(synthesizer, run["resampled"])  # type: ignore[arg-type]
+        acc = joint_accelerations(motion)[:, lower]
+        own.append(acc.ravel())
+        peaks += [peak_acceleration_near(motion, [s], joints=lower) for s in seam_frames(run["clips"])]  # type: ignore[arg-type]
+    p99 = float(np.percentile(np.concatenate(own), 99))
+    print(f"lower body near {len(peaks)} seams: max {max(peaks) / p99:.2f}x, mean {np.mean(peaks) / p99:.2f}x "
+          "the composed motion's own lower-body p99")
+    assert max(peaks) <= 1.5 * p99 and np.mean(peaks) <= 0.6 * p99
 
 
 def test_clips_are_cut_to_the_timeline(synthesizer: Synthesizer) -> None:
@@ -119,5 +142,10 @@ def test_generation_keeps_known_frames_exactly(synthesizer: Synthesizer, conditi
     clips = [dataclasses.replace(c, fade_in=0, fade_out=0) for c in clips if c.stop <= n]
     known, mask = known_frames(clips, n, synthesizer.generator.feature_dim)
     assert mask.any()
-    out = generate_around(synthesizer.generator, conditions, clips, n, None, 8, np.random.default_rng(0))
+    out, _ = generate_around(synthesizer.generator, conditions, clips, n, None, 8, np.random.default_rng(0), whole_body=True)
     np.testing.assert_allclose(out[mask], known[mask], atol=1e-5)
+    upper = upper_body_channels(canonical_skeleton())
+    out, adopted = generate_around(synthesizer.generator, conditions, clips, n, None, 8, np.random.default_rng(0))
+    np.testing.assert_allclose(out[mask][:, upper], known[mask][:, upper], atol=1e-5)
+    for c in adopted:  # the clips now carry the generated legs, hips and root path over their span
+        np.testing.assert_array_equal(c.features[:, ~upper], out[c.start : c.stop, ~upper])

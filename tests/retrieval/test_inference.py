@@ -112,6 +112,7 @@ def test_run_time_retrieval_imports_nothing_of_training() -> None:
     import subprocess
     import sys
 
-    code = "import sys, gesticulate.retrieval.inference; print(sorted(m for m in sys.modules if 'retrieval' in m or m == 'torch'))"
+    code = ("import sys, gesticulate.retrieval.inference; "
+            "print(sorted(m for m in sys.modules if 'retrieval' in m or m == 'torch'))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60)
     assert done.stdout.strip() == "['gesticulate.retrieval', 'gesticulate.retrieval.inference']"

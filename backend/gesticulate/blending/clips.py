@@ -2,11 +2,14 @@
 
 Only a clip's *core* (all but its cross-faded ends) is known to the generator: the ends are
 where the seams are joined (``blending.seams``), so the generator draws into them freely first.
+A unit may hold only some channels (its upper body): the generator draws the rest of its frames
+too, and the clip then takes those generated channels as its own (``adopt_generated``), so its
+seams join only what the unit brought.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,10 +51,24 @@ def held_mask(clips: list[Clip], n_frames: int) -> NDArray[np.bool_]:
     return mask
 
 
-def known_frames(clips: list[Clip], n_frames: int, dim: int) -> tuple[Array, NDArray[np.bool_]]:
-    """(T, D) features and (T,) mask of the clips' cores: what generation holds fixed."""
+def known_frames(
+    clips: list[Clip], n_frames: int, dim: int, channels: NDArray[np.bool_] | None = None,
+) -> tuple[Array, NDArray[np.bool_]]:
+    """(T, D) features and the mask of the clips' cores: what generation holds fixed.
+
+    The mask is (T,) whole frames, or (T, D) with only ``channels`` (D,) held when they are given.
+    """
     known = np.zeros((n_frames, dim), np.float32)
     for c in clips:
         a, b = c.core
         known[a:b] = c.features[a - c.start : b - c.start]
-    return known, held_mask(clips, n_frames)
+    frames = held_mask(clips, n_frames)
+    if channels is None:
+        return known, frames
+    return known, frames[:, None] & channels[None, :]
+
+
+def adopt_generated(clips: list[Clip], generated: Array, channels: NDArray[np.bool_]) -> list[Clip]:
+    """The clips with every channel outside ``channels`` taken from the generated timeline over their span."""
+    return [replace(c, features=np.where(channels, c.features, generated[c.start : c.stop]).astype(np.float32))
+            for c in clips]

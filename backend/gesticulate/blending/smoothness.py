@@ -22,9 +22,11 @@ def reference_acceleration(motions: list[Motion], percentile: float = 99.0) -> f
     return float(np.percentile(np.concatenate([joint_accelerations(m).ravel() for m in motions]), percentile))
 
 
-def peak_acceleration_near(motion: Motion, seams: list[int], radius: int = 5) -> float:
-    """Largest joint acceleration within ``radius`` frames of any seam frame."""
+def peak_acceleration_near(motion: Motion, seams: list[int], radius: int = 5, joints: list[int] | None = None) -> float:
+    """Largest joint acceleration (of ``joints``, default all) within ``radius`` frames of any seam frame."""
     acc = joint_accelerations(motion)
+    if joints is not None:
+        acc = acc[:, joints]
     peak = 0.0
     for s in seams:
         # acc[i] is centred on frame i + 1.

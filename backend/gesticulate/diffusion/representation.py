@@ -29,6 +29,18 @@ def feature_dim(skeleton: Skeleton) -> int:
     return ROOT_DIMS + 6 * skeleton.num_joints
 
 
+def upper_body_channels(skeleton: Skeleton) -> NDArray[np.bool_]:
+    """(D,): the feature channels of the spine and everything above it (arms, hands, head).
+
+    What a retrieved unit contributes: its legs, hips and root path stay the generated motion's,
+    so a gesture never changes the stance the body is in.
+    """
+    mask = np.zeros(feature_dim(skeleton), bool)
+    for j in skeleton.subtree(skeleton.index("Spine")):
+        mask[ROOT_DIMS + 6 * j : ROOT_DIMS + 6 * (j + 1)] = True
+    return mask
+
+
 def motion_to_features(motion: Motion) -> Array:
     """(T, 3 + 6 J): root dx, dz, height, then 6D per joint."""
     root = motion.root_positions

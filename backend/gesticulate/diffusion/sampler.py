@@ -133,7 +133,7 @@ class Generator:
     def sample_window(
         self, known: Array, mask: NDArray[np.bool_], cond: Conditions, start: int, steps: int, rng: np.random.Generator
     ) -> Array:
-        """One window of normalised features; frames where ``mask`` is set are held to ``known``."""
+        """One window of normalised features; where ``mask`` is set ((W,) frames or (W, D) channels) it is held to ``known``."""
         return self.sample_windows(known[None], mask[None], cond, [start], steps, rng)[0]
 
     def sample_windows(
@@ -141,34 +141,53 @@ class Generator:
     ) -> Array:
         """(B, W, D): B windows of the same run sampled in one batch (window b starts at frame ``starts[b]``).
 
-        With a motion basis the denoiser runs on its axes; the known frames come back exactly as given.
+        ``mask`` (B, W) holds whole frames to ``known``; (B, W, D) holds single channels (a unit's upper
+        body over generated legs). With a motion basis the denoiser runs on its axes: whole frames are
+        inpainted there, held channels of other frames are put back in feature space after each
+        prediction. The held values come back exactly as given.
         """
+        held = mask if mask.ndim == 3 else np.broadcast_to(mask[..., None], known.shape)
+        full: NDArray[np.bool_] = np.all(held, axis=-1)
+        partial: NDArray[np.bool_] = np.any(held, axis=-1) & ~full
         known_in = self._to_axes(known)
         sched = self.scheduler(steps)
         guidance = Guidance(cond.style is not None, cond.gamma, self.cfg.audio_guidance if cond.audio is not None else 0.0)
-        denoiser = GuidedDenoiser(self.denoise, guidance, self._window_conditions(cond, starts, known_in, mask, guidance))
-        m = mask[..., None].astype(np.float32)
+        denoiser = GuidedDenoiser(self.denoise, guidance, self._window_conditions(cond, starts, known_in, full, guidance))
+        m = full[..., None].astype(np.float32)
         x = rng.standard_normal((len(starts), self.cfg.window, self.cfg.motion_dim))
         for t in sched.timesteps:
-            x0 = np.where(m > 0.5, known_in, denoiser(x, int(t)))
+            x0 = denoiser(x, int(t))
+            if partial.any():
+                x0 = self._hold_channels(x0, known, held, partial)
+            x0 = np.where(m > 0.5, known_in, x0)
             x = sched.step(x0, int(t), x)
             x = sched.inpaint(x, known_in, m, sched.previous(int(t)), rng)
-        return self._from_axes(x, known, mask)
+        return self._from_axes(x, known, held)
+
+    def _hold_channels(
+        self, x0: NDArray, known: Array, held: NDArray[np.bool_], partial: NDArray[np.bool_],
+    ) -> NDArray[np.float64]:
+        """The prediction with the held channels of partly known frames set to ``known`` (through features and back)."""
+        if self.basis is None:
+            return np.where(held, known, x0)
+        out = np.array(x0, dtype=np.float64, copy=True)
+        feats = self.basis.decode(out[partial])
+        out[partial] = self.basis.encode(np.where(held[partial], known[partial], feats))
+        return out
 
     def _to_axes(self, known: Array) -> Array:
         return known if self.basis is None else self.basis.encode(known.astype(np.float64)).astype(np.float32)
 
-    def _from_axes(self, x: NDArray, known: Array, mask: NDArray[np.bool_]) -> Array:
-        """Sampled windows back to features: smoothed in time, decoded from the basis, the given frames exact."""
+    def _from_axes(self, x: NDArray, known: Array, held: NDArray[np.bool_]) -> Array:
+        """Sampled windows back to features: smoothed in time, decoded from the basis, the held values exact."""
         x = smooth_in_time(x, self.cfg.smooth_frames)
         out = x if self.basis is None else self.basis.decode(x)
         # Given frames come back exactly. What the sample differs from them there (the smoothing's pull
         # towards the generated side, what the basis cannot hold: a unit's fingers, an odd seed pose)
         # fades out over the frames beside them instead of snapping at their edge.
-        m = mask[..., None]
-        residual = np.where(m, known - out, 0.0)
-        out = out + carry_residual(residual, mask, RESIDUAL_FADE_FRAMES)
-        return np.where(m, known, out).astype(np.float32)
+        residual = np.where(held, known - out, 0.0)
+        out = out + carry_residual(residual, np.any(held, axis=-1), RESIDUAL_FADE_FRAMES)
+        return np.where(held, known, out).astype(np.float32)
 
     def _window_conditions(
         self, cond: Conditions, starts: list[int], known_in: Array, mask: NDArray[np.bool_], guidance: Guidance,
@@ -205,7 +224,8 @@ class Generator:
         """(n_frames, D) normalised features of a run that starts from ``seed_features`` (if any).
 
         Windows overlap by ``seed_frames``, each seeded by the one before. ``known`` (n_frames, D) is held
-        wherever ``mask`` is set (inpainting); ``progress`` gets the fraction of windows done.
+        wherever ``mask`` ((n_frames,) frames or (n_frames, D) channels) is set (inpainting); ``progress``
+        gets the fraction of windows done.
         """
         cfg = self.cfg
         w, s = cfg.window, cfg.seed_frames
@@ -216,7 +236,7 @@ class Generator:
         done = 0
         while len(out) - offset < n_frames:
             win_known = np.zeros((w, dim), np.float32)
-            win_mask = np.zeros(w, bool)
+            win_mask = np.zeros((w, dim), bool)
             n_seed = s if len(out) >= s else 0
             if n_seed:
                 win_known[:s], win_mask[:s] = out[-s:], True
@@ -225,8 +245,9 @@ class Generator:
                 t0, t1 = max(start, 0), min(start + w, n_frames)
                 if t1 > t0:
                     sl = slice(t0 - start, t1 - start)
-                    win_known[sl] = np.where(mask[t0:t1, None], known[t0:t1], win_known[sl])
-                    win_mask[sl] |= mask[t0:t1]
+                    held = mask[t0:t1] if mask.ndim == 2 else mask[t0:t1, None]
+                    win_known[sl] = np.where(held, known[t0:t1], win_known[sl])
+                    win_mask[sl] |= held
             win = self.sample_window(win_known, win_mask, cond.delayed(-start), max(start, 0), steps, rng)
             out = np.concatenate([out, win[n_seed:]])
             done += 1

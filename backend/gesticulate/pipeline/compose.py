@@ -1,6 +1,8 @@
 """Retrieved units on the timeline, and the generation that draws everything around them (METHOD.md part 4).
 
-1. Each placed unit becomes a clip of known frames (``blending.clips``); only its core is held fixed.
+1. Each placed unit becomes a clip of known frames (``blending.clips``); only its core is held fixed,
+   and of it only the upper body: legs, hips and the root path stay the generated motion's, so a
+   gesture never changes the stance (a hand-shape unit would otherwise straighten the legs).
 2. The generator draws the whole timeline in overlapping windows, each seeded by the last
    frames of the one before, with the clip cores inpainted as known frames.
 
@@ -15,11 +17,13 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from gesticulate.blending.clips import Clip, known_frames
+from gesticulate.blending.clips import Clip, adopt_generated, known_frames
 from gesticulate.constants import FPS
+from gesticulate.diffusion.representation import upper_body_channels
 from gesticulate.diffusion.sampler import Conditions, Generator
 from gesticulate.library.store import GestureLibrary
 from gesticulate.retrieval.inference import Placement
+from gesticulate.skeleton import canonical_skeleton
 
 Array = NDArray[np.float32]
 Progress = Callable[[float], None]
@@ -46,8 +50,14 @@ def place_clips(
 
 def generate_around(
     generator: Generator, cond: Conditions, clips: list[Clip], n_frames: int, seed: Array | None, steps: int,
-    rng: np.random.Generator, progress: Progress | None = None,
-) -> Array:
-    """(n_frames, D) normalised features: windows seeded by their predecessor, the clips' cores held fixed."""
-    known, mask = known_frames(clips, n_frames, generator.feature_dim)
-    return generator.sample_features(cond, n_frames, seed, steps, rng, known, mask, progress)
+    rng: np.random.Generator, progress: Progress | None = None, whole_body: bool = False,
+) -> tuple[Array, list[Clip]]:
+    """(n_frames, D) normalised features, windows seeded by their predecessor around the clips' held cores,
+    and the clips as the seams must join them (their channels that were not held, as generated).
+
+    ``whole_body`` holds every channel of a unit (its own legs and root path), as before units drove the upper body only.
+    """
+    channels = None if whole_body else upper_body_channels(canonical_skeleton())
+    known, mask = known_frames(clips, n_frames, generator.feature_dim, channels)
+    generated = generator.sample_features(cond, n_frames, seed, steps, rng, known, mask, progress)
+    return generated, clips if channels is None else adopt_generated(clips, generated, channels)

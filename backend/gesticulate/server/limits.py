@@ -6,7 +6,7 @@ import math
 import threading
 import time
 from collections import deque
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncGenerator, AsyncIterator, Callable
 from dataclasses import dataclass, field
 
 # Clients not seen for a whole window are forgotten once this many are tracked, so memory stays bounded.
@@ -44,7 +44,7 @@ class BodyTooLarge(Exception):
     """The request body went past the upload limit while streaming in."""
 
 
-async def limited(chunks: AsyncIterator[bytes], max_bytes: int) -> AsyncIterator[bytes]:
+async def limited(chunks: AsyncIterator[bytes], max_bytes: int) -> AsyncGenerator[bytes, None]:
     """Pass the body through, raising `BodyTooLarge` as soon as it exceeds `max_bytes` (nothing more is read)."""
     total = 0
     async for chunk in chunks:
