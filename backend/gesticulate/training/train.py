@@ -24,7 +24,10 @@ from gesticulate.training.data import Clip, load_bandai_clips, load_beat2_folder
 from gesticulate.training.pairing import PairedSpeech
 
 if TYPE_CHECKING:
+    import torch
+
     from gesticulate.diffusion.model import Denoiser
+    from gesticulate.training.windows import Batch
 
 DEFAULT_OUT = MODELS_DIR / "generator"
 DEFAULT_CHECKPOINT_DIR = BUILD_DIR / "generator"
@@ -100,12 +103,73 @@ def style_embedding_table() -> dict[str, np.ndarray]:
     return {label: emb[idx] for label, idx in rows.items()}
 
 
+def fit_representation(cfg: GeneratorConfig, styled: list[Clip], speech: list[Clip]) -> tuple[Normalizer, MotionBasis | None]:
+    """The normaliser of all training motion and, if configured, the principal axes the denoiser works on."""
+    all_motion = np.concatenate([c.motion for c in styled + speech]).astype(np.float64)
+    normalizer = Normalizer.fit(all_motion)
+    if not cfg.basis_dims:
+        return normalizer, None
+    n_styled = sum(c.frames for c in styled)
+    weights = None
+    if cfg.basis_speech_share > 0 and speech and styled:
+        share = cfg.basis_speech_share
+        weights = np.concatenate([np.full(n_styled, (1 - share) / n_styled),
+                                  np.full(len(all_motion) - n_styled, share / (len(all_motion) - n_styled))])
+    return normalizer, MotionBasis.fit(normalizer.encode(all_motion), normalizer, cfg.basis_dims, cfg.basis_whiten, weights)
+
+
+def paired_speech(tc: TrainConfig, styled: list[Clip], speech: list[Clip]) -> list[PairedSpeech]:
+    """Speech for the speechless motion (``--p-paired``): espeak-ng utterances and the takes' own speech."""
+    if tc.p_paired <= 0 or not styled:
+        return []
+    from gesticulate.library.speech import espeak_available
+    from gesticulate.training.pairing import PairingConfig, library_sentences, recorded_pool, synthetic_pool
+
+    if not espeak_available():
+        raise FileNotFoundError("speech for the speechless motion needs espeak-ng (apt install espeak-ng, "
+                                "or train with --p-paired 0)")
+    pairing = PairingConfig(utterances=tc.paired_utterances, seed=tc.seed)
+    return synthetic_pool(library_sentences(), pairing) + recorded_pool(speech, pairing)
+
+
+def learning_rate(tc: TrainConfig, step: int, progress: float) -> float:
+    """Linear warm-up, then a cosine decay to a tenth of ``tc.lr`` over the budget (``progress`` 0..1)."""
+    return tc.lr * min(1.0, (step + 1) / tc.warmup) * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * min(progress, 1.0))))
+
+
+def denoising_loss(
+    net: torch.nn.Module, batch: Batch, ab: torch.Tensor, cfg: GeneratorConfig, device: torch.device,
+) -> torch.Tensor:
+    """The x0-prediction loss of one batch of windows (Huber, plus a velocity term), noised at random steps."""
+    import torch
+    import torch.nn.functional as F
+
+    from gesticulate.diffusion.model import preconditioning
+
+    x0, audio, text, seed, style, keep = (
+        torch.from_numpy(a).to(device) for a in (batch.x0, batch.audio, batch.text, batch.seed, batch.style, batch.keep)
+    )
+    t = torch.randint(0, cfg.train_steps, (len(x0),), device=device)
+    noise = torch.randn_like(x0)
+    a_t = ab[t][:, None, None]
+    x_t = a_t.sqrt() * x0 + (1 - a_t).sqrt() * noise
+    pred = net(x_t, t, audio, text, seed, style, keep)
+    # With the skip, the x0 error is divided by c_out (Karras et al.'s weighting), so that the
+    # small errors of the low-noise steps count as much as those of the noisy ones.
+    scale = preconditioning(a_t, cfg.sigma_data)[1] if cfg.sigma_data > 0 else torch.ones_like(a_t)
+    err = (pred - x0) / scale
+    zero = torch.zeros_like(err)
+    loss = F.huber_loss(err, zero, delta=cfg.huber_delta)
+    if cfg.velocity_weight > 0:
+        loss = loss + cfg.velocity_weight * F.huber_loss(err[:, 1:] - err[:, :-1], zero[:, 1:], delta=cfg.huber_delta)
+    return loss
+
+
 def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
     import torch
     import torch.distributed as dist
-    import torch.nn.functional as F
 
-    from gesticulate.diffusion.model import Denoiser, preconditioning
+    from gesticulate.diffusion.model import Denoiser
     from gesticulate.training.windows import WindowSampler
 
     world = int(os.environ.get("WORLD_SIZE", "1"))
@@ -119,29 +183,8 @@ def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
     rng = np.random.default_rng(tc.seed + 1000 * rank)
 
     styled, speech = collect_clips(tc)
-    all_motion = np.concatenate([c.motion for c in styled + speech])
-    normalizer = Normalizer.fit(all_motion.astype(np.float64))
-    basis = None
-    if cfg.basis_dims:
-        n_styled = sum(c.frames for c in styled)
-        weights = None
-        if cfg.basis_speech_share > 0 and speech and styled:
-            share = cfg.basis_speech_share
-            weights = np.concatenate([np.full(n_styled, (1 - share) / n_styled),
-                                      np.full(len(all_motion) - n_styled, share / (len(all_motion) - n_styled))])
-        basis = MotionBasis.fit(normalizer.encode(all_motion.astype(np.float64)), normalizer, cfg.basis_dims, cfg.basis_whiten,
-                                weights)
-    del all_motion
-    paired: list[PairedSpeech] = []
-    if tc.p_paired > 0 and styled:
-        from gesticulate.library.speech import espeak_available
-        from gesticulate.training.pairing import PairingConfig, library_sentences, recorded_pool, synthetic_pool
-
-        if not espeak_available():
-            raise FileNotFoundError("speech for the speechless motion needs espeak-ng (apt install espeak-ng, "
-                                    "or train with --p-paired 0)")
-        pairing = PairingConfig(utterances=tc.paired_utterances, seed=tc.seed)
-        paired = synthetic_pool(library_sentences(), pairing) + recorded_pool(speech, pairing)
+    normalizer, basis = fit_representation(cfg, styled, speech)
+    paired = paired_speech(tc, styled, speech)
     sampler = WindowSampler(styled, speech, cfg, normalizer, style_embedding_table(), tc.p_speech, basis, paired, tc.p_paired,
                             tc.paired_recorded_share)
     sched = DDIMScheduler(cfg.train_steps, cfg.schedule)
@@ -165,28 +208,10 @@ def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
             dist.all_reduce(flag)  # rank 0's clock may differ: stop together when any rank is done
         if flag.item() > 0:
             break
-        progress = step / tc.max_steps if tc.max_steps else elapsed / budget
-        lr = tc.lr * min(1.0, (step + 1) / tc.warmup) * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * min(progress, 1.0))))
+        lr = learning_rate(tc, step, step / tc.max_steps if tc.max_steps else elapsed / budget)
         for group in opt.param_groups:
             group["lr"] = lr
-        b = sampler.sample(tc.batch, rng)
-        x0, audio, text, seed, style, keep = (
-            torch.from_numpy(a).to(device) for a in (b.x0, b.audio, b.text, b.seed, b.style, b.keep)
-        )
-        t = torch.randint(0, cfg.train_steps, (tc.batch,), device=device)
-        noise = torch.randn_like(x0)
-        a_t = ab[t][:, None, None]
-        x_t = a_t.sqrt() * x0 + (1 - a_t).sqrt() * noise
-        pred = net(x_t, t, audio, text, seed, style, keep)
-        # With the skip, the x0 error is divided by c_out (Karras et al.'s weighting), so that the
-        # small errors of the low-noise steps count as much as those of the noisy ones.
-        scale = preconditioning(a_t, cfg.sigma_data)[1] if cfg.sigma_data > 0 else torch.ones_like(a_t)
-        err = (pred - x0) / scale
-        zero = torch.zeros_like(err)
-        loss = F.huber_loss(err, zero, delta=cfg.huber_delta)
-        if cfg.velocity_weight > 0:
-            vel = F.huber_loss(err[:, 1:] - err[:, :-1], zero[:, 1:], delta=cfg.huber_delta)
-            loss = loss + cfg.velocity_weight * vel
+        loss = denoising_loss(net, sampler.sample(tc.batch, rng), ab, cfg, device)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
