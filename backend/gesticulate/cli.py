@@ -4,10 +4,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from gesticulate.paths import default_data_root
+from gesticulate.transcript.asr_model import AsrModelError
+
+if TYPE_CHECKING:
+    from gesticulate.transcript.engines import AsrConfig
 
 Subparsers = argparse._SubParsersAction  # the type argparse gives subcommand groups
 
@@ -21,6 +27,10 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     # Precedence: defaults < GESTICULATE_* environment variables < these flags (see docs/RELIABILITY.md).
     settings = Settings.from_env(data_root=Path(args.data) if args.data else None,
                                  home=Path(args.home) if args.home else None, workers=args.workers)
+    _asr(args)  # checked here; the synthesis processes read the choice from their environment
+    for name, value in (("GESTICULATE_ASR", args.asr), ("GESTICULATE_ASR_MODEL", args.asr_model)):
+        if value:
+            os.environ[name] = str(value)
     try:
         app = create_app(settings)
     except ModelLoadError as err:
@@ -42,7 +52,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
         raise FileNotFoundError(f"no such audio file: {speech}")
     seed_pose = import_motion(args.seed_pose) if args.seed_pose else None
     request = SynthesisRequest(args.style or "", args.transcript, args.gamma, args.seed, seed_pose, args.steps)
-    synthesizer = Synthesizer.load(threads=args.threads)
+    synthesizer = Synthesizer.load(threads=args.threads, asr=_asr(args))
     bar = TerminalProgress()
     try:
         result = synthesizer.synthesize_file(speech, request, bar, max_seconds=args.max_seconds)
@@ -58,13 +68,16 @@ def _cmd_synth(args: argparse.Namespace) -> int:
           f"({result.motion.num_frames} frames) in {took:.1f} s")
     for p in result.placements:
         print(f"  {p.start:7.2f}-{p.end:6.2f} s  {p.type:<20} on {p.word_text!r} (score {p.score:.3f})")
+    if result.motion.meta.get("notice"):
+        print(f"language {result.motion.meta['language']}: {result.motion.meta['notice']}")
     return 0
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     from gesticulate.pipeline.bench import format_bench, run_bench
 
-    report = run_bench(Path(args.speech) if args.speech else None, long_minutes=args.long_minutes, threads=args.threads)
+    report = run_bench(Path(args.speech) if args.speech else None, long_minutes=args.long_minutes, threads=args.threads,
+                       asr=_asr(args))
     print(format_bench(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
@@ -75,7 +88,7 @@ def _cmd_eval_synthesis(args: argparse.Namespace) -> int:
     from gesticulate.evaluation.placement import evaluate_placement, format_placement
     from gesticulate.pipeline import Synthesizer
 
-    synthesizer = Synthesizer.load(threads=args.threads)
+    synthesizer = Synthesizer.load(threads=args.threads, asr=_asr(args))
     report = {"given": evaluate_placement(synthesizer), "recognised": evaluate_placement(synthesizer, recognise=True)}
     print(format_placement(report["given"]))
     print(format_placement(report["recognised"]))
@@ -177,6 +190,19 @@ def _cmd_eval_retrieval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _asr(args: argparse.Namespace) -> AsrConfig:
+    from gesticulate.transcript.engines import AsrConfig
+
+    return AsrConfig.from_env(args.asr, Path(args.asr_model) if args.asr_model else None, getattr(args, "threads", None))
+
+
+def _add_asr_flags(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--asr", choices=("whisper", "pocketsphinx"),
+                        help="speech recogniser (default: $GESTICULATE_ASR or whisper)")
+    parser.add_argument("--asr-model", metavar="DIR",
+                        help="a faster-whisper model folder (default: $GESTICULATE_ASR_MODEL or the installed Whisper base)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gesticulate", description="Speech in, 3D gestures out.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -192,6 +218,7 @@ def _add_serve(sub: Subparsers) -> None:
     serve.add_argument("--data", help="motion data folder for the viewer's samples (default: ../shared/data)")
     serve.add_argument("--home", help="folder for the takes (default: $GESTICULATE_HOME or ~/.local/share/gesticulate)")
     serve.add_argument("--workers", type=int, help="takes made at the same time (default: $GESTICULATE_WORKERS or 2)")
+    _add_asr_flags(serve)
     serve.set_defaults(func=_cmd_serve)
 
 
@@ -206,7 +233,8 @@ def _add_synth(sub: Subparsers) -> None:
     synth.add_argument("--seed", type=int, default=0, help="random seed: the same seed gives the same motion")
     synth.add_argument("--seed-pose", help="BVH whose last frames the motion starts from (default: a neutral stance)")
     synth.add_argument("--steps", type=int, help="DDIM steps (default: the model's)")
-    synth.add_argument("--threads", type=int, default=2, help="CPU threads / recogniser processes")
+    synth.add_argument("--threads", type=int, default=2, help="CPU threads (pocketsphinx: recogniser processes)")
+    _add_asr_flags(synth)
     synth.add_argument("--max-seconds", type=float, default=None, help="refuse longer audio")
     synth.set_defaults(func=_cmd_synth)
 
@@ -216,6 +244,7 @@ def _add_bench(sub: Subparsers) -> None:
     bench.add_argument("speech", nargs="?", help="speech file (default: the BEAT2 take in the data folder)")
     bench.add_argument("--long-minutes", type=float, default=10.0, help="also a input this long, made by repetition (0: skip)")
     bench.add_argument("--threads", type=int, default=2)
+    _add_asr_flags(bench)
     bench.add_argument("--json", help="also write the figures to this JSON file")
     bench.set_defaults(func=_cmd_bench)
 
@@ -308,6 +337,7 @@ def _add_eval(sub: Subparsers) -> None:
     evs = eval_cmd.add_parser("synthesis", help="are retrieved gestures placed on their words? (novel sentences, unseen voice)")
     evs.add_argument("--json", help="also write the figures to this JSON file")
     evs.add_argument("--threads", type=int, default=2)
+    _add_asr_flags(evs)
     evs.set_defaults(func=_cmd_eval_synthesis)
 
 
@@ -315,7 +345,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except (FileNotFoundError, ValueError) as err:
+    except (FileNotFoundError, ValueError, AsrModelError) as err:
         print(f"gesticulate: {err}", file=sys.stderr)
         return 2
     except BrokenPipeError:

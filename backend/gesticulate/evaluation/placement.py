@@ -83,7 +83,7 @@ def evaluate_placement(synthesizer: Synthesizer, recognise: bool = False) -> dic
         transcript = None if recognise else probe.sentence
         result = synthesizer.synthesize(audio, SynthesisRequest(transcript=transcript))
         # Where the word is: from the aligned words, or, when recognised, where the true text aligns.
-        truth = result.words if not recognise else synthesizer.transcribe(audio, probe.sentence)
+        truth = result.words if not recognise else synthesizer.transcribe(audio, probe.sentence).words
         at = _word_time(truth, probe.word)
         placed: list[PlacedUnit] = [
             {"type": p.type, "unit": p.unit, "anchor": round(p.start + (p.end - p.start) / 3, 2), "word": p.word_text,

@@ -3,7 +3,9 @@
 Cases: the speech with recognition, the speech with its transcript given (forced alignment),
 and a long input made by repeating the speech (scaling, memory). Each runs in its own Python
 process so that its peak memory (its own and its recogniser workers') is its alone; the
-models are loaded before the clock starts, as a server has them loaded.
+models are loaded before the clock starts, as a server has them loaded ("warm"). The cold
+case is what a user of the command line waits for: `gesticulate synth` in a fresh process,
+imports and model loading included, against the warm time of the same speech.
 """
 
 from __future__ import annotations
@@ -17,11 +19,14 @@ import tempfile
 import time
 import wave
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from gesticulate.paths import beat2_take, default_data_root
+
+if TYPE_CHECKING:
+    from gesticulate.transcript.engines import AsrConfig
 
 
 def _write_wav(path: Path, samples: np.ndarray, rate: int) -> None:
@@ -55,15 +60,39 @@ def run_case(speech: Path, transcript: str | None, threads: int) -> dict[str, An
     }
 
 
-def _in_subprocess(speech: Path, transcript: str | None, threads: int) -> dict[str, Any]:
+def _asr_env(asr: AsrConfig | None) -> dict[str, str]:
+    """The environment that makes a child process load the recogniser `asr` names."""
+    env = dict(os.environ)
+    if asr is not None:
+        env["GESTICULATE_ASR"] = asr.engine
+        if asr.whisper.model_dir is not None:
+            env["GESTICULATE_ASR_MODEL"] = str(asr.whisper.model_dir)
+    return env
+
+
+def cold_cli(speech: Path, threads: int, env: dict[str, str]) -> float:
+    """Seconds from starting `gesticulate synth` in a fresh process to its exit (imports, loading, one take)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "gesticulate", "synth", str(speech), "-o", str(Path(tmp) / "out.bvh"),
+               "--threads", str(threads)]
+        t0 = time.perf_counter()
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False, env=env)
+        took = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"gesticulate synth failed: {proc.stderr.strip()[-2000:]}")
+    return took
+
+
+def _in_subprocess(speech: Path, transcript: str | None, threads: int, env: dict[str, str]) -> dict[str, Any]:
     cmd = [sys.executable, "-m", "gesticulate.pipeline.bench", str(speech), str(threads)]
-    proc = subprocess.run(cmd, input=transcript or "", capture_output=True, text=True, check=False)
+    proc = subprocess.run(cmd, input=transcript or "", capture_output=True, text=True, check=False, env=env)
     if proc.returncode != 0:
         raise RuntimeError(f"bench case failed: {proc.stderr.strip()[-2000:]}")
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def run_bench(speech: Path | None = None, long_minutes: float = 10.0, threads: int = 2) -> dict[str, Any]:
+def run_bench(speech: Path | None = None, long_minutes: float = 10.0, threads: int = 2,
+              asr: AsrConfig | None = None) -> dict[str, Any]:
     from gesticulate.audio.decode import decode_audio
     from gesticulate.transcript.textgrid import read_textgrid
 
@@ -73,10 +102,14 @@ def run_bench(speech: Path | None = None, long_minutes: float = 10.0, threads: i
         if not speech.is_file():
             raise FileNotFoundError(f"no speech given and {speech} is missing (set GESTICULATE_DATA or pass a file)")
         transcript = " ".join(w.text for w in read_textgrid(beat2_take(default_data_root(), ".TextGrid")))
-    report: dict[str, Any] = {"speech": str(speech), "threads": threads, "cpus": _cpus()}
-    report["recognised"] = _in_subprocess(speech, None, threads)
+    env = _asr_env(asr)
+    report: dict[str, Any] = {"speech": str(speech), "threads": threads, "cpus": _cpus(),
+                              "asr": env.get("GESTICULATE_ASR", "whisper")}
+    report["recognised"] = _in_subprocess(speech, None, threads, env)
+    cold = cold_cli(speech, threads, env)
+    report["cold_cli"] = {"total_s": round(cold, 2), "vs_warm": round(cold / report["recognised"]["total_s"], 2)}
     if transcript:
-        report["transcript_given"] = _in_subprocess(speech, transcript, threads)
+        report["transcript_given"] = _in_subprocess(speech, transcript, threads, env)
     if long_minutes > 0:
         audio = decode_audio(speech)
         reps = int(np.ceil(long_minutes * 60 / audio.duration))
@@ -84,7 +117,7 @@ def run_bench(speech: Path | None = None, long_minutes: float = 10.0, threads: i
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "long.wav"
             _write_wav(path, long, audio.sample_rate)
-            report["long"] = _in_subprocess(path, None, threads)
+            report["long"] = _in_subprocess(path, None, threads, env)
         base_rtf = report["recognised"]["real_time_factor"]
         report["long"]["rtf_vs_short"] = round(report["long"]["real_time_factor"] / base_rtf, 2)
     return report
@@ -103,7 +136,7 @@ def _cpuinfo() -> str:
 
 
 def format_bench(report: dict[str, Any]) -> str:
-    lines = [f"speech: {report['speech']}  ({report['cpus']}, {report['threads']} threads)"]
+    lines = [f"speech: {report['speech']}  ({report['cpus']}, {report['threads']} threads, {report['asr']})"]
     for case in ("recognised", "transcript_given", "long"):
         r = report.get(case)
         if not r:
@@ -113,6 +146,10 @@ def format_bench(report: dict[str, Any]) -> str:
                      f"peak {r['peak_rss_mb']:.0f} MB + workers {r['peak_worker_rss_mb']:.0f} MB; "
                      f"{r['words']} words, {r['placements']} gestures")
         lines.append(f"{'':>18}stages (s): {stages}")
+        if case == "recognised" and "cold_cli" in report:
+            cold = report["cold_cli"]
+            lines.append(f"{'cold CLI':>16}: `gesticulate synth` in a fresh process {cold['total_s']:6.2f} s "
+                         f"= {cold['vs_warm']:.2f} x the warm time")
     return "\n".join(lines)
 
 

@@ -33,7 +33,8 @@ from gesticulate.pipeline.pauses import settle_pauses
 from gesticulate.retrieval.inference import Placement, Retriever
 from gesticulate.text.encoder import TextEncoder
 from gesticulate.transcript.align import align
-from gesticulate.transcript.recognize import RecognizerConfig, recognize
+from gesticulate.transcript.engines import AsrConfig, load_recognizer
+from gesticulate.transcript.recognizer import ENGLISH, Recognizer, Transcription
 from gesticulate.transcript.words import Word, normalize_word
 
 STAGES = ("decode", "transcribe", "retrieve", "generate", "blend")
@@ -114,11 +115,13 @@ class Synthesizer:
     retriever: Retriever
     library: GestureLibrary
     encoder: TextEncoder
+    recognizer: Recognizer
     threads: int = 2
     seams: SeamConfig = field(default_factory=SeamConfig)
 
     @classmethod
-    def load(cls, models_dir: Path = MODELS_DIR, threads: int = 2) -> Synthesizer:
+    def load(cls, models_dir: Path = MODELS_DIR, threads: int = 2, asr: AsrConfig | None = None) -> Synthesizer:
+        """Every model, loaded once; `asr` None: the recogniser the environment names (Whisper by default)."""
         from gesticulate.text.encoder import default_encoder
 
         encoder = default_encoder(str(models_dir / "text"))
@@ -126,7 +129,8 @@ class Synthesizer:
         retriever = Retriever(models_dir / "retrieval", threads=1, encoder=encoder)
         # librosa's first call imports and compiles (numba) for ~7 s: pay it here, not in the first take.
         audio_features(np.zeros(DEFAULT_SAMPLE_RATE, np.float32), DEFAULT_SAMPLE_RATE, FPS)
-        return cls(generator, retriever, load_library(models_dir / "library"), encoder, threads)
+        recognizer = load_recognizer(asr or AsrConfig.from_env(threads=threads))
+        return cls(generator, retriever, load_library(models_dir / "library"), encoder, recognizer, threads)
 
     def synthesize_file(
         self, data: bytes | Path, request: SynthesisRequest, progress: Progress | None = None, max_seconds: float | None = None,
@@ -149,12 +153,13 @@ class Synthesizer:
         n_frames = frames_for(len(audio.samples), audio.sample_rate)
         clock = time.perf_counter()
 
-        # Recognition runs in worker processes; the features are computed meanwhile in this one.
+        # Recognition runs beside the features (CTranslate2 and pocketsphinx's workers leave the GIL free).
         _report(progress, "transcribe", 0.0)
         with ThreadPoolExecutor(max_workers=1) as pool:
             words_job = pool.submit(self.transcribe, audio, req.transcript)
             feats = audio_features(audio.samples, audio.sample_rate, FPS, n_frames)
-            words = words_job.result()
+            heard = words_job.result()
+        words = heard.english_words()  # another language's words must not reach the English text models
         clock = _lap(timings, "transcribe", clock)
         _report(progress, "transcribe", 1.0)
 
@@ -172,25 +177,25 @@ class Synthesizer:
         clock = _lap(timings, "generate", clock)
 
         joined = join_seams(self.generator, cond, generated, clips, seed, rng, self.seams)
-        settled = settle_pauses(joined, speech_frames(words, n_frames, FPS), held_mask(clips, n_frames), FPS)
+        settled = settle_pauses(joined, speech_frames(heard.words, n_frames, FPS), held_mask(clips, n_frames), FPS)
         start_xz = None if req.seed_pose is None else resample(req.seed_pose, FPS).root_positions[-1, [0, 2]]
         meta = {
             "generator": "diffusion+retrieval", "style_prompt": req.style, "inverted_prompt": choice.inverted_prompt,
             "seed": req.seed, "steps": steps, "transcript": "aligned" if req.transcript else "recognised",
-            "audio_seconds": round(audio.duration, 3),
+            "audio_seconds": round(audio.duration, 3), **heard.metadata(),
         }
         motion = self.generator.decode_motion(settled, start_xz, meta)
         _lap(timings, "blend", clock)
         _report(progress, "blend", 1.0)
         kept = [c.placement for c in clips]
-        return SynthesisResult(motion, words, kept, choice.gamma, choice.inverted_prompt, timings, audio, req)
+        return SynthesisResult(motion, heard.words, kept, choice.gamma, choice.inverted_prompt, timings, audio, req)
 
-    def transcribe(self, audio: DecodedAudio, transcript: str | None) -> list[Word]:
+    def transcribe(self, audio: DecodedAudio, transcript: str | None) -> Transcription:
         if transcript:
-            words = align(audio.samples, audio.sample_rate, transcript)
-        else:
-            words = recognize(audio.samples, audio.sample_rate, RecognizerConfig(workers=self.threads))
-        return [w for w in words if normalize_word(w.text)]
+            # The given text, timed by forced alignment: its word times beat Whisper's own (docs/ASR.md).
+            words = [w for w in align(audio.samples, audio.sample_rate, transcript) if normalize_word(w.text)]
+            return Transcription(words, ENGLISH, None, "aligned")
+        return self.recognizer.transcribe(audio.samples, audio.sample_rate)
 
 
 def frames_for(n_samples: int, rate: int, fps: float = FPS) -> int:

@@ -10,6 +10,7 @@ import numpy as np
 
 from gesticulate.audio.decode import DEFAULT_SAMPLE_RATE, DecodedAudio
 from gesticulate.pipeline import SynthesisRequest, Synthesizer
+from gesticulate.transcript.asr_model import AsrModelError
 
 
 class ModelLoadError(RuntimeError):
@@ -18,7 +19,9 @@ class ModelLoadError(RuntimeError):
 
 def load_synthesizer(models_dir: Path, threads: int) -> Synthesizer:
     try:
-        return Synthesizer.load(models_dir, threads=threads)
+        return Synthesizer.load(models_dir, threads=threads)  # the recogniser: GESTICULATE_ASR / GESTICULATE_ASR_MODEL
+    except AsrModelError as err:  # its message already says what to do
+        raise ModelLoadError(str(err)) from None
     except Exception as err:
         raise ModelLoadError(_diagnose(models_dir, err)) from None
 

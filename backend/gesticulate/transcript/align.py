@@ -27,11 +27,11 @@ class AlignConfig:
     beam: float = 1e-100
     wbeam: float = 1e-80
     hmm: str | None = None
-    dict: str | None = None
+    dictionary: str | None = None  # pocketsphinx's "dict" option
 
     def decoder_options(self) -> dict[str, object]:
         options: dict[str, object] = {"beam": self.beam, "pbeam": self.beam, "wbeam": self.wbeam}
-        return options | {k: v for k, v in {"hmm": self.hmm, "dict": self.dict}.items() if v is not None}
+        return options | {k: v for k, v in {"hmm": self.hmm, "dict": self.dictionary}.items() if v is not None}
 
 
 def align(samples: np.ndarray, rate: int, text: str, config: AlignConfig = AlignConfig()) -> list[Word]:

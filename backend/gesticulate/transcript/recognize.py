@@ -44,11 +44,11 @@ class RecognizerConfig:
     wbeam: float | None = None
     hmm: str | None = None  # acoustic model folder; None: the one inside the pocketsphinx wheel
     lm: str | None = None
-    dict: str | None = None
+    dictionary: str | None = None  # pocketsphinx's "dict" option
 
     def decoder_options(self) -> dict[str, object]:
-        options = {"topn": self.topn, "fwdflat": self.fwdflat, "beam": self.beam, "wbeam": self.wbeam}
-        options |= {"hmm": self.hmm, "lm": self.lm, "dict": self.dict}
+        options: dict[str, object] = {"topn": self.topn, "fwdflat": self.fwdflat, "beam": self.beam, "wbeam": self.wbeam}
+        options |= {"hmm": self.hmm, "lm": self.lm, "dict": self.dictionary}
         return {k: v for k, v in options.items() if v is not None}
 
     def worker_count(self) -> int:
