@@ -17,19 +17,22 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from gesticulate.constants import FPS
 from gesticulate.diffusion.representation import Normalizer
+from gesticulate.diffusion.sampler import Conditions, Generator
 from gesticulate.paths import BUILD_DIR, beat2_take
 from gesticulate.style.prompts import canonical_style
 from gesticulate.training.data import Clip, load_bandai_clips, load_beat2_folder, split_clip
 
 if TYPE_CHECKING:
     import torch
+
+    from gesticulate.text.encoder import TextEncoder
 
 EVAL_DIR = BUILD_DIR / "generator-eval"
 WINDOW = 60
@@ -282,56 +285,62 @@ def _shuffle_blocks(a: NDArray[np.float32], block: int, rng: np.random.Generator
     return np.concatenate([blocks[i] for i in order])
 
 
-def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | None = None, seeds: int = 10,
-                   eval_dir: Path = EVAL_DIR, speech_seeds: int = 60) -> dict:
+@dataclass(frozen=True)
+class HeldOutSpeech:
+    """The BEAT2 take's held-out segment as every speech measure needs it."""
+
+    motion: Array  # (n, D) raw features of the capture
+    train_motion: Array  # the take's training part (the FGD reference)
+    audio: NDArray[np.float32]  # (n, 44) normalised speech features
+    text: NDArray[np.float32]  # (n, 384) word-aligned text features
+    onsets: NDArray[np.float64]  # librosa onset times, s
+    log_energy: NDArray[np.float64]  # (n,)
+
+    @property
+    def frames(self) -> int:
+        return len(self.motion)
+
+
+def held_out_speech(data_root: Path, speech: Clip, encoder: TextEncoder) -> HeldOutSpeech:
     import librosa
 
-    from gesticulate.diffusion.sampler import DEFAULT_DIR, Conditions, Generator
-    from gesticulate.text.encoder import default_encoder
+    from gesticulate.audio.features import audio_features, energy
     from gesticulate.text.frames import frame_text_features
 
-    gen = Generator.load(model_dir or DEFAULT_DIR)
-    enc = default_encoder()
-    speech = load_beat2_folder(data_root / "beat2", enc)
-    if not speech:
-        raise FileNotFoundError(f"no BEAT2 take with speech under {data_root / 'beat2'}")
-    train_part, held = split_clip(speech[0])
-    styled_train = load_bandai_clips(data_root, "train")
-    styled_held = load_bandai_clips(data_root, "holdout")
-    report: dict = {"held_out_frames": held.frames, "seeds": seeds, "speech_seeds": speech_seeds}
-
-    if not (eval_dir / "eval_nets.pt").is_file():
-        report["eval_nets"] = build_eval_nets(data_root, gen.normalizer, eval_dir)
-    nets = EvalNets.load(eval_dir)
-
-    # Speech-driven metrics on the held-out BEAT2 segment.
+    train_part, held = split_clip(speech)
+    if held.audio is None:  # speech_clip computes every speech take's audio features
+        raise ValueError(f"{held.name} has no speech features")
     wave, rate = librosa.load(str(beat2_take(data_root, ".wav")), sr=16000)
     sr = int(rate)  # librosa types the rate int | float; asked for sr=16000 it is that int
     cut = round(train_part.frames / FPS * sr)
     held_wave = wave[cut : cut + int(held.frames / FPS * sr)]
-    onsets = librosa.onset.onset_detect(y=held_wave, sr=sr, units="time")
-    from gesticulate.audio.features import audio_features, energy
+    return HeldOutSpeech(
+        held.motion.astype(np.float64), train_part.motion.astype(np.float64), held.audio,
+        frame_text_features(list(held.words), held.frames, FPS, encoder),
+        librosa.onset.onset_detect(y=held_wave, sr=sr, units="time"),
+        energy(audio_features(held_wave, sr, FPS, n_frames=held.frames)),
+    )
 
-    log_energy = energy(audio_features(held_wave, sr, FPS, n_frames=held.frames))
-    text = frame_text_features(list(held.words), held.frames, FPS, enc)
+
+def speech_rows(
+    gen: Generator, nets: EvalNets, speech: HeldOutSpeech, styled_train: list[Clip], steps: int, speech_seeds: int,
+) -> dict[str, dict[str, float]]:
+    """Capture, the model, shuffled audio, no audio and random real clips on the held-out speech."""
+    n = speech.frames
     rng = np.random.default_rng(0)
-    n = held.frames
-    steps = steps or gen.cfg.sample_steps
 
     def sample(audio: NDArray[np.float32] | None, seed: int) -> Array:
-        feats = gen.sample_features(Conditions(audio, text, None, 0.0), n, None, steps, np.random.default_rng(seed))
+        feats = gen.sample_features(Conditions(audio, speech.text, None, 0.0), n, None, steps, np.random.default_rng(seed))
         return gen.normalizer.decode(feats.astype(np.float64))
 
-    if held.audio is None:  # speech_clip computes every speech take's audio features
-        raise ValueError(f"{held.name} has no speech features")
-    pool = [c.motion.astype(np.float64) for c in styled_train] + [train_part.motion.astype(np.float64)]
+    pool = [c.motion.astype(np.float64) for c in styled_train] + [speech.train_motion]
     pool = [m for m in pool if len(m) >= n] or pool
     # Speech metrics get more samples than the rest: one sample's energy-speed correlation over
     # these 12.7 s spreads by about 0.15, so 10 samples could not tell the conditions apart.
     conditions: dict[str, list[Array]] = {
-        "ground_truth": [held.motion.astype(np.float64)],
-        "model": [sample(held.audio, s) for s in range(speech_seeds)],
-        "model_shuffled_audio": [sample(_shuffle_blocks(held.audio, 30, rng), s) for s in range(speech_seeds)],
+        "ground_truth": [speech.motion],
+        "model": [sample(speech.audio, s) for s in range(speech_seeds)],
+        "model_shuffled_audio": [sample(_shuffle_blocks(speech.audio, 30, rng), s) for s in range(speech_seeds)],
         "model_without_audio": [sample(None, s) for s in range(speech_seeds)],
         "random_real_clips": [],
     }
@@ -340,14 +349,14 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
         start = int(rng.integers(0, max(len(m) - n, 0) + 1))
         clip = m[start : start + n]
         conditions["random_real_clips"].append(np.concatenate([clip, np.repeat(clip[-1:], n - len(clip), 0)]))
-    reference = nets.embed([train_part.motion.astype(np.float64)])
-    speech_rows = {}
+    reference = nets.embed([speech.train_motion])
+    rows = {}
     for name, runs in conditions.items():
         positions = [_positions(f) for f in runs]
         emb = nets.embed(runs)
-        ba = np.array([beat_align(motion_beats(p), onsets) for p in positions])
-        es = np.array([energy_speed_correlation(log_energy, p) for p in positions])
-        speech_rows[name] = {
+        ba = np.array([beat_align(motion_beats(p), speech.onsets) for p in positions])
+        es = np.array([energy_speed_correlation(speech.log_energy, p) for p in positions])
+        rows[name] = {
             "FGD_vs_train_speech": frechet_distance(emb, reference),
             "diversity": diversity(np.concatenate([emb, emb]) if len(emb) < 4 else emb),
             "beat_align": float(ba.mean()),
@@ -357,9 +366,13 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
             "wrist_speed_cm_s": float(np.mean([wrist_stats(p)[0] for p in positions])),
             "wrist_accel_cm_s2": float(np.mean([wrist_acceleration(p) for p in positions])),
         }
-    report["speech"] = speech_rows
+    return rows
 
-    # Style: real held-out takes (classifier sanity) and generated motion per prompt.
+
+def style_classifier_rows(
+    gen: Generator, nets: EvalNets, encoder: TextEncoder, styled_held: list[Clip], steps: int, seeds: int,
+) -> dict[str, Any]:
+    """Real held-out takes (the classifier's sanity) and generated motion per prompt, recognised by the classifier."""
     real = [c for c in styled_held if canonical_style(c.style or "") in CLASSIFIER_STYLES]
     hits = []
     for c in real:
@@ -368,7 +381,7 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
     style_rows: dict[str, dict[str, float]] = {}
     for label in CLASSIFIER_STYLES:
         prompt = STYLE_PROMPT_OF[label]
-        style = enc.embed([prompt])[0]
+        style = encoder.embed([prompt])[0]
         style_rows[prompt] = {}
         for gamma in STYLE_GAMMAS:
             runs = [gen.normalizer.decode(gen.sample_features(Conditions(None, None, style, gamma), 120, None, steps,
@@ -376,23 +389,51 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
                     for s in range(seeds)]
             pred = nets.classify(runs)
             style_rows[prompt][f"top1_gamma{gamma:g}"] = float(np.mean(pred == CLASSIFIER_STYLES.index(label)))
-    report["style_classifier"] = {
+    return {
         "real_holdout_top1": float(np.mean(hits)) if hits else 0.0,
         **{f"generated_top1_mean_gamma{g:g}": float(np.mean([r[f"top1_gamma{g:g}"] for r in style_rows.values()]))
            for g in STYLE_GAMMAS},
         "per_prompt": style_rows,
     }
-    amplitude_rows = {}
-    for amplitude_prompt in ("excited", "active", "happy", "tired", "sad", "tired and sad", None):
-        style = enc.embed([amplitude_prompt])[0] if amplitude_prompt else None
+
+
+def style_wrist_rows(
+    gen: Generator, encoder: TextEncoder, speech: HeldOutSpeech, steps: int, seeds: int,
+) -> dict[str, dict[str, float]]:
+    """Wrist speed and amplitude per prompt, without speech and with the held-out speech."""
+    rows = {}
+    for prompt in ("excited", "active", "happy", "tired", "sad", "tired and sad", None):
+        style = encoder.embed([prompt])[0] if prompt else None
         for with_speech in (False, True):
-            runs = [gen.normalizer.decode(gen.sample_features(
-                Conditions(held.audio if with_speech else None, text if with_speech else None, style, 0.0),
-                n if with_speech else 120, None, steps, np.random.default_rng(200 + s)).astype(np.float64)) for s in range(seeds)]
+            cond = Conditions(speech.audio if with_speech else None, speech.text if with_speech else None, style, 0.0)
+            n = speech.frames if with_speech else 120
+            runs = [gen.normalizer.decode(gen.sample_features(cond, n, None, steps, np.random.default_rng(200 + s))
+                                          .astype(np.float64)) for s in range(seeds)]
             stats = np.array([wrist_stats(_positions(f)) for f in runs])
-            amplitude_rows[f"{amplitude_prompt or '(none)'}{' +speech' if with_speech else ''}"] = {
+            rows[f"{prompt or '(none)'}{' +speech' if with_speech else ''}"] = {
                 "wrist_speed_cm_s": float(stats[:, 0].mean()), "wrist_amplitude_cm": float(stats[:, 1].mean())}
-    report["style_wrists"] = amplitude_rows
+    return rows
+
+
+def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | None = None, seeds: int = 10,
+                   eval_dir: Path = EVAL_DIR, speech_seeds: int = 60) -> dict:
+    from gesticulate.diffusion.sampler import DEFAULT_DIR
+    from gesticulate.text.encoder import default_encoder
+
+    gen = Generator.load(model_dir or DEFAULT_DIR)
+    enc = default_encoder()
+    takes = load_beat2_folder(data_root / "beat2", enc)
+    if not takes:
+        raise FileNotFoundError(f"no BEAT2 take with speech under {data_root / 'beat2'}")
+    speech = held_out_speech(data_root, takes[0], enc)
+    report: dict = {"held_out_frames": speech.frames, "seeds": seeds, "speech_seeds": speech_seeds}
+    if not (eval_dir / "eval_nets.pt").is_file():
+        report["eval_nets"] = build_eval_nets(data_root, gen.normalizer, eval_dir)
+    nets = EvalNets.load(eval_dir)
+    steps = steps or gen.cfg.sample_steps
+    report["speech"] = speech_rows(gen, nets, speech, load_bandai_clips(data_root, "train"), steps, speech_seeds)
+    report["style_classifier"] = style_classifier_rows(gen, nets, enc, load_bandai_clips(data_root, "holdout"), steps, seeds)
+    report["style_wrists"] = style_wrist_rows(gen, enc, speech, steps, seeds)
     return report
 
 
