@@ -57,6 +57,7 @@ export class SpeakPanel {
     result: el<HTMLElement>("result"),
     gammaAuto: el<HTMLSpanElement>("gamma-auto"),
     takeStyle: el<HTMLSpanElement>("take-style"),
+    asrNotice: el<HTMLParagraphElement>("asr-notice"),
     gamma: el<HTMLInputElement>("gamma"),
     gammaValue: el<HTMLOutputElement>("gamma-value"),
     rerun: el<HTMLButtonElement>("rerun"),
@@ -247,6 +248,10 @@ export class SpeakPanel {
       gamma === null ? "γ —" : take.gammaRequested === null ? `automatic γ ${gamma.toFixed(2)}` : `γ ${gamma.toFixed(2)} (chosen)`;
     // gamma blends the styled and the unstyled denoiser outputs: the lower, the stronger the style.
     ui.takeStyle.textContent = take.style ? `“${take.style}”${take.invertedPrompt ? `, away from “${take.invertedPrompt}”` : ""}` : "no style given";
+    // Set by the recogniser for speech in another language: "semantic gestures work for English speech; ...".
+    const notice = typeof motion.meta.notice === "string" ? motion.meta.notice : "";
+    ui.asrNotice.textContent = notice ? `Language “${String(motion.meta.language)}”: ${notice}.` : "";
+    ui.asrNotice.hidden = !notice;
     ui.gamma.value = String(gamma ?? 0);
     ui.gammaValue.textContent = Number(ui.gamma.value).toFixed(2);
     const base = take.filename.replace(/\.[^.]+$/, "") || take.id;
