@@ -172,8 +172,8 @@ class Synthesizer:
         seed = self.generator.seed_features(req.seed_pose)
         rng = np.random.default_rng(req.seed)
         steps = req.steps or self.generator.cfg.sample_steps
-        generated = generate_around(self.generator, cond, clips, n_frames, seed, steps, rng,
-                                    lambda f: _report(progress, "generate", f))
+        generated, clips = generate_around(self.generator, cond, clips, n_frames, seed, steps, rng,
+                                           lambda f: _report(progress, "generate", f))
         clock = _lap(timings, "generate", clock)
 
         joined = join_seams(self.generator, cond, generated, clips, seed, rng, self.seams)
