@@ -81,13 +81,12 @@ test("every bundled character plays a sample and counts three with its fingers",
       await expect.poll(async () => (await state(page)).sampleId).toBe(sampleId);
       await page.keyboard.press("f");
       await pauseAt(page, (((await state(page)).numFrames - 1) / 30) * at);
-      // The character's arms point where the canonical skeleton's do (their lengths differ).
-      for (const side of ["Left", "Right"]) {
-        const canon = async (n: string) => (await page.evaluate((x) => window.__gesticulate?.jointWorldPosition(x), n)) as V3;
-        const [a0, a1, c0, c1] = [await avatarJoint(page, `${side}Arm`), await avatarJoint(page, `${side}Hand`), await canon(`${side}Arm`), await canon(`${side}Hand`)];
+      // The character's upper arms and forearms point where the canonical skeleton's do.
+      const canon = async (n: string) => (await page.evaluate((x) => window.__gesticulate?.jointWorldPosition(x), n)) as V3;
+      for (const [from, to] of [["LeftArm", "LeftForeArm"], ["LeftForeArm", "LeftHand"], ["RightArm", "RightForeArm"], ["RightForeArm", "RightHand"]] as const) {
+        const [a0, a1, c0, c1] = [await avatarJoint(page, from), await avatarJoint(page, to), await canon(from), await canon(to)];
         const [u, v] = [a1.map((x, i) => x - (a0[i] as number)), c1.map((x, i) => x - (c0[i] as number))];
-        const cos = u.reduce((s, x, i) => s + x * (v[i] as number), 0) / (Math.hypot(...u) * Math.hypot(...v));
-        expect(cos).toBeGreaterThan(0.95); // elbows bend alike; the upper arm / forearm ratio differs
+        expect(u.reduce((s, x, i) => s + x * (v[i] as number), 0) / (Math.hypot(...u) * Math.hypot(...v))).toBeGreaterThan(0.99);
       }
       shots.push(await page.locator("#viewport").screenshot());
     }

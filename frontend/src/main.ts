@@ -111,6 +111,8 @@ window.addEventListener("hashchange", loadFromHash);
 // ---- characters, and files chosen or dropped anywhere ------------------------------------
 
 const characters = new CharacterPicker(viewer, showMessage);
+// The GLB download carries the character on the stage when the server has it, else the canonical skeleton.
+speak.glbAvatar = () => (characters.current.kind === "bundled" ? characters.current.id : "canonical");
 
 function openFile(file: File): void {
   const kind = classifyFile(file.name, file.type);

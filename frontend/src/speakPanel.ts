@@ -9,7 +9,8 @@ import { takePlaying } from "./playing";
 import { followTake, STAGE_LABELS, STAGES, stageStates, type ProgressUpdate } from "./progress";
 import { Recorder, type Recording } from "./recorder";
 import { canonicalSkeleton } from "./skeleton";
-import { createTake, fetchTake, fetchTakeAudio, fetchTakeMotion, takeUrl, type Take, type TakeRequest } from "./takesApi";
+import { createTake, fetchTake, fetchTakeAudio, fetchTakeMotion, takeGlbUrl, takeUrl, type Take, type TakeRequest } from "./takesApi";
+import { recordTake } from "./videoExport";
 import type { Timeline } from "./timeline";
 import { takeSpans } from "./timeline";
 import { AUDIO_ACCEPT, uploadProblem } from "./upload";
@@ -41,6 +42,8 @@ export class SpeakPanel {
   onProgress: ((update: ProgressUpdate | null) => void) | null = null;
   /** Called when a take's first frame is on the way (after the motion and audio arrived). */
   onTakeShown: ((take: Take) => void) | null = null;
+  /** The character the GLB download is for: a bundled id, or "canonical". */
+  glbAvatar: () => string = () => "canonical";
   /** Called when a take this panel made changed (created, finished, failed) or another one went on the stage. */
   onTakeChanged: ((take: Take) => void) | null = null;
   private readonly ui = {
@@ -63,6 +66,11 @@ export class SpeakPanel {
     rerun: el<HTMLButtonElement>("rerun"),
     downloadBvh: el<HTMLAnchorElement>("download-bvh"),
     downloadJson: el<HTMLAnchorElement>("download-json"),
+    downloadGlb: el<HTMLAnchorElement>("download-glb"),
+    downloadVideo: el<HTMLButtonElement>("download-video"),
+    videoProgress: el<HTMLElement>("video-progress"),
+    videoFill: el<HTMLDivElement>("video-progress-fill"),
+    videoLabel: el<HTMLSpanElement>("video-progress-label"),
   };
 
   constructor(
@@ -106,6 +114,11 @@ export class SpeakPanel {
     ui.stages.replaceChildren(stageFrag);
     ui.gamma.addEventListener("input", () => (ui.gammaValue.textContent = Number(ui.gamma.value).toFixed(2)));
     ui.rerun.addEventListener("click", () => void this.rerun());
+    // The character may change after the take is shown: the link is made when it is followed.
+    ui.downloadGlb.addEventListener("click", () => {
+      if (this.current) ui.downloadGlb.href = takeGlbUrl(this.current.id, this.glbAvatar());
+    });
+    ui.downloadVideo.addEventListener("click", () => void this.downloadVideo());
     this.viewer.transport.onPlayError = () => this.showMessage("Press play (or Space) to hear the take", "info");
   }
 
@@ -259,6 +272,49 @@ export class SpeakPanel {
     ui.downloadBvh.download = `${base}.bvh`;
     ui.downloadJson.href = takeUrl(take.id, "/motion");
     ui.downloadJson.download = `${base}.json`;
+    ui.downloadGlb.href = takeGlbUrl(take.id, this.glbAvatar());
+    ui.downloadGlb.download = `${base}.glb`;
+  }
+
+  /** Record the stage and the speech while the take plays once, then hand the .webm over. */
+  private async downloadVideo(): Promise<void> {
+    const take = this.current;
+    const ui = this.ui;
+    if (!take || ui.downloadVideo.disabled) return;
+    ui.downloadVideo.disabled = true;
+    ui.videoProgress.hidden = false;
+    const loop = this.viewer.transport.loop;
+    this.viewer.setLoop(false); // once through: the recording ends with the audio
+    this.viewer.stage.pinPixelRatio(true); // one frame size for the whole video
+    const show = (f: number) => {
+      ui.videoFill.style.width = `${(f * 100).toFixed(1)}%`;
+      ui.videoLabel.textContent = f < 1 ? `Recording video… ${Math.round(f * 100)}%` : "Video ready";
+      ui.videoProgress.dataset.fraction = f.toFixed(3);
+    };
+    show(0);
+    try {
+      const blob = await recordTake({
+        canvas: this.viewer.stage.renderer.domElement,
+        audio: this.audio,
+        playFromStart: () => {
+          this.viewer.transport.seek(0);
+          this.viewer.transport.play();
+        },
+        onProgress: show,
+      });
+      const a = document.createElement("a");
+      a.href = URL.createObjectURL(blob);
+      a.download = `${take.filename.replace(/\.[^.]+$/, "") || take.id}.webm`;
+      a.click();
+      window.setTimeout(() => URL.revokeObjectURL(a.href), 60_000);
+    } catch (e) {
+      this.showMessage(`Could not record the video: ${errorText(e)}`);
+    } finally {
+      this.viewer.setLoop(loop);
+      this.viewer.stage.pinPixelRatio(false);
+      ui.downloadVideo.disabled = false;
+      window.setTimeout(() => (ui.videoProgress.hidden = true), 3000);
+    }
   }
 
   /** Make the current take again with the slider's gamma (same speech, style, transcript and seed). */

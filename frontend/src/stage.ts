@@ -202,9 +202,18 @@ export class Stage {
     this.keyLight.target.position.add(delta);
   }
 
+  /** While set, the pixel ratio stays here (a video recording wants one frame size throughout). */
+  private pinned: number | null = null;
+
+  /** Hold the pixel ratio at the device's (true) or hand it back to the governor (false). */
+  pinPixelRatio(pin: boolean): void {
+    this.pinned = pin ? this.maxPixelRatio : null;
+    this.renderer.setPixelRatio(this.pinned ?? this.governor?.current ?? this.maxPixelRatio);
+  }
+
   render(now = performance.now()): void {
     const ratio = this.governor?.frame(now);
-    if (ratio !== undefined && ratio !== null) this.renderer.setPixelRatio(ratio);
+    if (this.pinned === null && ratio !== undefined && ratio !== null) this.renderer.setPixelRatio(ratio);
     this.controls.update();
     this.renderer.render(this.scene, this.camera);
   }

@@ -118,7 +118,10 @@ function takeOrThrow(body: unknown): Take {
   return take;
 }
 
-export const takeUrl = (id: string, part: "" | "/motion" | "/bvh" | "/audio" | "/events" = ""): string => `/api/takes/${encodeURIComponent(id)}${part}`;
+export const takeUrl = (id: string, part: "" | "/motion" | "/bvh" | "/glb" | "/audio" | "/events" = ""): string => `/api/takes/${encodeURIComponent(id)}${part}`;
+
+/** The take as GLB on a bundled character (its id) or, with "canonical", the canonical skeleton. */
+export const takeGlbUrl = (id: string, avatar: string): string => `${takeUrl(id, "/glb")}?avatar=${encodeURIComponent(avatar)}`;
 
 export async function createTake(req: TakeRequest, fetchFn: FetchFn = fetch): Promise<Take> {
   const res = await send("/api/takes", { method: "POST", body: takeForm(req) }, fetchFn);
