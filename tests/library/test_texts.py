@@ -26,6 +26,7 @@ def test_keywords_match_whole_stemmed_words_and_phrases():
     assert {"waves", "waved", "waving"} <= forms("wave") and {"stopped", "stopping"} <= forms("stop")
     assert mentions("She waved at us.", "wave") and mentions("Don't stop, they're stopping!", "stop")
     assert not mentions("Here is her bag.", "here's")
+    assert not any(mentions(s, k) for s, k in (("His coat.", "hi"), ("I used it.", "us"), ("Noted.", "not"), ("Seed.", "see")))
     assert mentions("Hand it over, then.", "hand over") is False
     assert mentions("Please hand over the keys.", "hand over")
     assert not mentions("Everyone is here.", "one")

@@ -31,12 +31,19 @@ _MERGED = re.compile(r"\s*\[([A-Z0-9_, ]+)\]\s*")
 
 
 def forms(word: str) -> frozenset[str]:
-    """A word and its regular inflections ("wave": waves, waved, waving; "stop": stopped, stopping)."""
+    """A word and its regular inflections ("wave": waves, waved, waving; "stop": stopped, stopping).
+
+    Short words get few forms, so that "hi" does not match "his", "us" "used" or "not" "noted".
+    """
     w = word.lower()
-    out = {w, w + "s", w + "es", w + "ed", w + "d", w + "ing", w + "'s"}
-    if w.endswith("e"):
-        out |= {w[:-1] + "ing"}
-    if w.endswith("y") and len(w) > 2:
+    out = {w, w + "'s"}
+    if w.endswith(("s", "x", "z", "ch", "sh", "o")):
+        out.add(w + "es")
+    if len(w) >= 3:
+        out.add(w + "s")
+    if len(w) >= 4:
+        out |= {w[:-1] + "ing", w + "d"} if w.endswith("e") else {w + "ing", w + "ed"}
+    if w.endswith("y") and len(w) >= 4:
         out |= {w[:-1] + "ies", w[:-1] + "ied"}
     if len(w) >= 3 and w[-1] not in "aeiouwxy" and w[-2] in "aeiou" and w[-3] not in "aeiou":
         out |= {w + w[-1] + "ed", w + w[-1] + "ing"}
