@@ -10,7 +10,7 @@ APT_RUN  := python3 python3-venv nodejs npm wordnet-base
 APT_TEST := chromium fonts-dejavu-core espeak-ng
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 
-.PHONY: run test asr-model serve lint pytest frontend-test e2e apt-run apt-test check-node clean bench-import check-retarget bench bench-load measure
+.PHONY: run test asr-model serve lint pytest frontend-test e2e apt-run apt-test check-node clean bench-import check-retarget bench bench-load measure check-blender
 
 run: apt-run check-node $(VENV)/.runtime asr-model node_modules/.installed frontend/dist/index.html
 	$(PY) -m gesticulate serve --host $(HOST) --port $(PORT)
@@ -89,6 +89,11 @@ bench-load: $(VENV)/.runtime asr-model
 # Upload-to-first-frame, frame rate and audio sync in headless Chromium.
 measure: frontend/dist/index.html
 	CI=1 npm run measure --workspace e2e
+
+# Blender (Debian's, headless) imports our BVH and GLB: joints, frames, a wrist at three frames (not in make test).
+check-blender: $(VENV)/.runtime
+	@./scripts/apt-ensure.sh blender python3-numpy
+	$(PY) benchmarks/check_blender.py
 
 clean:
 	rm -rf build frontend/dist test-results e2e/test-results

@@ -46,9 +46,10 @@ test("kiosk: one button, record, autoplay, reset after idle", async ({ page }) =
   expect(after.takeId).toBeNull();
   await expect(page.locator("#kiosk-title")).toHaveText("Tap and speak");
   await expect(page.locator("#kiosk-caption span")).toHaveCount(0);
-  // Rest pose again: arms out level (T-pose).
+  // Idle again (a real capture, looped), never the T-pose: the arms hang.
+  await expect.poll(async () => (await state(page)).idle).toBe(true);
   const [arm, hand] = await page.evaluate(() => [window.__gesticulate?.jointWorldPosition("LeftArm"), window.__gesticulate?.jointWorldPosition("LeftHand")]);
-  expect(Math.abs((arm?.[1] ?? 0) - (hand?.[1] ?? 100))).toBeLessThan(1);
+  expect((arm?.[1] ?? 0) - (hand?.[1] ?? 0)).toBeGreaterThan(10);
 
   // Phone width keeps the button on screen.
   await page.setViewportSize({ width: 390, height: 844 });
