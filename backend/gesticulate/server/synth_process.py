@@ -7,9 +7,10 @@ of 4-6 s. A process also keeps a native crash inside one take from taking the se
 Protocol, JSON lines both ways. The server writes one job per line to the process's stdin. The
 process answers on its original stdout (fd 1 is then pointed at stderr, so a library's stray print
 cannot break the stream): first `{"type": "ready"}` or `{"type": "error", "message": ...}`; then per
-job any number of `{"type": "progress", "stage", "fraction"}` and one `{"type": "done", "fields"}`
+job any number of `{"type": "progress", "stage", "fraction"}` and `{"type": "piece", "piece"}` (the
+take's motion, made in streamed pieces: `pipeline/stream.py`) and one `{"type": "done", "fields"}`
 or `{"type": "failed", "error"}`. It writes the take's motion JSON and BVH itself (atomically, into
-the take's folder), so only small messages cross the pipe.
+the take's folder), so only small messages and the pieces of motion cross the pipe.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from typing import IO, Any
 
 from gesticulate.audio.decode import AudioDecodeError, DecodedAudio
 from gesticulate.pipeline import SynthesisError, Synthesizer
+from gesticulate.pipeline.stream import synthesize_streamed
 from gesticulate.server.jobs import TakeJob
 from gesticulate.server.models import ModelLoadError, load_synthesizer, warm_up
 from gesticulate.server.store import AUDIO_FILE, read_wav, write_take_files
@@ -66,8 +68,12 @@ class SynthProcess:
         if message["type"] == "error":
             raise ModelLoadError(message["message"])
 
-    def run(self, job: TakeJob, progress: Callable[[str, float], None]) -> dict[str, Any]:
-        """Make one take; returns its `done` or `failed` message (a crashed process is restarted)."""
+    def run(self, job: TakeJob, progress: Callable[[str, float], None],
+            piece: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
+        """Make one take; returns its `done` or `failed` message (a crashed process is restarted).
+
+        `piece` gets each finished stretch of motion as it is made (`pipeline.stream.Piece.document`).
+        """
         if self._proc is None or self._proc.poll() is not None:
             self._restart()
         assert self._proc is not None and self._proc.stdin is not None
@@ -78,9 +84,13 @@ class SynthProcess:
             self._restart()
             return {"type": "failed", "error": CRASHED}
         while (message := self._read()) is not None:
-            if message["type"] != "progress":
+            if message["type"] == "piece":
+                if piece is not None:
+                    piece(message["piece"])
+            elif message["type"] != "progress":
                 return message
-            progress(message["stage"], float(message["fraction"]))
+            else:
+                progress(message["stage"], float(message["fraction"]))
         if not self._stopped:
             log.error("synthesis process %s stopped (status %s) during take %s", self.pid, self._proc.wait(), job.take_id)
             self._restart()
@@ -153,8 +163,8 @@ def saved_audio(folder: Path, max_seconds: float) -> DecodedAudio:
 def make_take(synth: Synthesizer, job: TakeJob, send: Callable[[dict[str, Any]], None]) -> dict[str, Any]:
     try:
         audio = saved_audio(job.folder, job.max_seconds)
-        result = synth.synthesize(audio, job.request, lambda s, f: send({"type": "progress", "stage": s, "fraction": f}),
-                                  job.timings)
+        result = synthesize_streamed(synth, audio, job.request, lambda p: send({"type": "piece", "piece": p.document()}),
+                                     lambda s, f: send({"type": "progress", "stage": s, "fraction": f}), job.timings)
         send({"type": "progress", "stage": "save", "fraction": 0.0})
         t0 = time.perf_counter()
         doc = result.document()

@@ -8,6 +8,7 @@ caller answers 503.
 
 from __future__ import annotations
 
+import json
 import math
 import threading
 import time
@@ -54,6 +55,7 @@ class TakePool:
     _lock: threading.Condition = field(default_factory=threading.Condition)
     _queue: deque[TakeJob] = field(default_factory=deque)
     _live: dict[str, Progress] = field(default_factory=dict)  # every take admitted and not yet finished
+    _pieces: dict[str, list[str]] = field(default_factory=dict)  # the running takes' motion so far, as JSON
     _running: int = 0
     _recent_s: deque[float] = field(default_factory=lambda: deque(maxlen=16))
     _threads: list[threading.Thread] = field(default_factory=list)
@@ -71,6 +73,11 @@ class TakePool:
         with self._lock:
             p = self._live.get(take_id)
             return None if p is None else Progress(p.status, p.stage, p.stage_fraction, p.fraction)
+
+    def pieces(self, take_id: str, start: int = 0) -> list[str]:
+        """The JSON of the running take's finished pieces from the ``start``-th on (none once it is finished)."""
+        with self._lock:
+            return self._pieces.get(take_id, [])[start:]
 
     def retry_after(self) -> int:
         """Seconds until a slot is likely free: a recent take's run time over the workers."""
@@ -150,6 +157,7 @@ class TakePool:
                 with self._lock:
                     self._running -= 1
                     self._live.pop(job.take_id, None)
+                    self._pieces.pop(job.take_id, None)
                     self._recent_s.append(time.perf_counter() - t0)
 
     def _report(self, take_id: str, stage: str, fraction: float) -> None:
@@ -158,11 +166,18 @@ class TakePool:
             if p is not None:
                 p.stage, p.stage_fraction, p.fraction = stage, fraction, overall_fraction(stage, fraction)
 
+    def _add_piece(self, take_id: str, piece: dict[str, Any]) -> None:
+        text = json.dumps(piece, separators=(",", ":"))
+        with self._lock:
+            if take_id in self._live:
+                self._pieces.setdefault(take_id, []).append(text)
+
     def _make(self, proc: SynthProcess, job: TakeJob) -> None:
         take_id = job.take_id
         if self.store.update(take_id, status="running", stage="transcribe") is None:
             return
-        message = proc.run(job, lambda stage, fraction: self._report(take_id, stage, fraction))
+        message = proc.run(job, lambda stage, fraction: self._report(take_id, stage, fraction),
+                           lambda piece: self._add_piece(take_id, piece))
         with self._lock:
             if self._stopping:
                 return  # shut down mid-take: left `running`, failed with a message at the next start-up

@@ -112,19 +112,28 @@ def get_take(take_id: str, store: StoreDep, pool: PoolDep) -> dict[str, Any]:
 
 
 @router.get("/{take_id}/events", response_class=StreamingResponse, responses={
-    200: {"content": {"text/event-stream": {}}, "description": "progress events, then `done` or `failed`"},
+    200: {"content": {"text/event-stream": {}}, "description": "progress events, then `done` or `failed`; with "
+          "`pieces=true` also `piece` events: the motion's frames as they are made (pipeline/stream.py)"},
     **errors(404)})
-async def take_events(take_id: str, request: Request, store: StoreDep, pool: PoolDep) -> StreamingResponse:
+async def take_events(take_id: str, request: Request, store: StoreDep, pool: PoolDep,
+                      pieces: bool = False) -> StreamingResponse:
     # Store reads off the event loop: the store's lock may wait on a worker's commit (an fsync).
     await run_in_threadpool(find, store, take_id)
-    return StreamingResponse(_events(take_id, request, store, pool), media_type="text/event-stream",
+    return StreamingResponse(_events(take_id, request, store, pool, pieces), media_type="text/event-stream",
                              headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})
 
 
-async def _events(take_id: str, request: Request, store: TakeStore, pool: TakePool) -> AsyncIterator[str]:
+async def _events(take_id: str, request: Request, store: TakeStore, pool: TakePool,
+                  pieces: bool = False) -> AsyncIterator[str]:
     last: dict[str, Any] | None = None
     quiet_since = time.monotonic()
+    sent = 0  # pieces sent; the ones a finished take no longer holds are in its motion JSON
     while True:
+        if pieces:
+            for text in pool.pieces(take_id, sent):
+                sent += 1
+                quiet_since = time.monotonic()
+                yield f"event: piece\ndata: {text}\n\n"
         live = pool.progress(take_id)
         if live is None:
             doc = await run_in_threadpool(store.get, take_id)

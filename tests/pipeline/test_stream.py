@@ -1,0 +1,136 @@
+"""Streamed takes: the same take as the batch run outside the seams, published in pieces that are the finished frames."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import time
+
+import jsonschema
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+
+from gesticulate.audio.decode import DecodedAudio
+from gesticulate.blending.resample import seam_regions
+from gesticulate.constants import FPS
+from gesticulate.paths import REPO_ROOT
+from gesticulate.pipeline import SynthesisError, SynthesisRequest, SynthesisResult, Synthesizer
+from gesticulate.pipeline.compose import place_clips
+from gesticulate.pipeline.conditions import speech_frames
+from gesticulate.pipeline.pauses import rest_weights
+from gesticulate.pipeline.stream import LEAD_S, LEAD_SLACK, SETTLE_MARGIN, Piece, stream_chunks, synthesize_streamed
+from gesticulate.transcript.vad import plan_chunks
+
+from .conftest import espeak
+
+TEXT = ("Hello everyone, thank you for coming. Let me count: one, two, three. I am very happy to see you. "
+        "Please raise your hand if you have a question, and I will come to you.")
+
+
+@pytest.fixture(scope="module")
+def long_speech() -> DecodedAudio:
+    return espeak(TEXT)
+
+
+def seam_frames(synth: Synthesizer, result: SynthesisResult) -> NDArray[np.bool_]:
+    """Frames a streamed take may differ in: the seams eq. 26 redraws, and where pauses settle, the second around them."""
+    n = result.motion.num_frames
+    clips = place_clips(result.placements, synth.library, synth.generator, n, synth.seams.fade)
+    redrawn = np.zeros(n, bool)
+    for r in seam_regions(clips):
+        redrawn[max(0, r.start) : min(n, r.stop)] = True
+    settling = rest_weights(speech_frames(result.words, n, FPS), FPS) > 0
+    near = np.convolve(redrawn, np.ones(2 * SETTLE_MARGIN + 1), mode="same") > 0
+    return redrawn | (near & settling)
+
+
+def test_streamed_take_is_the_batch_take_outside_the_seams(synthesizer: Synthesizer, long_speech: DecodedAudio) -> None:
+    request = SynthesisRequest(transcript=TEXT, seed=5)
+    batch = synthesizer.synthesize(long_speech, request)
+    streamed = synthesizer_stream(synthesizer, long_speech, request)[0]
+    assert streamed.motion.num_frames == batch.motion.num_frames
+    assert streamed.placements == batch.placements and streamed.placements, "the same units, placed the same"
+    assert [w.text for w in streamed.words] == [w.text for w in batch.words]
+    same = ~seam_frames(synthesizer, batch)
+    assert same.mean() > 0.4, "most frames lie away from the seams"
+    np.testing.assert_allclose(streamed.motion.rotations[same], batch.motion.rotations[same], atol=1e-4)
+    np.testing.assert_allclose(streamed.motion.root_positions[same, 1], batch.motion.root_positions[same, 1], atol=1e-3)
+    # The ground path is integrated: after a redrawn seam it may be offset, its steps are the same.
+    steps = np.diff(streamed.motion.root_positions[:, [0, 2]], axis=0), np.diff(batch.motion.root_positions[:, [0, 2]], axis=0)
+    both = same[1:] & same[:-1]
+    np.testing.assert_allclose(steps[0][both], steps[1][both], atol=1e-3)
+    # And the seams were joined: the streamed motion differs from the batch one somewhere inside them.
+    assert np.abs(streamed.motion.rotations[~same] - batch.motion.rotations[~same]).max() > 1e-3
+
+
+def synthesizer_stream(
+    synth: Synthesizer, audio: DecodedAudio, request: SynthesisRequest,
+) -> tuple[SynthesisResult, list[tuple[float, Piece]]]:
+    pieces: list[tuple[float, Piece]] = []
+    result = synthesize_streamed(synth, audio, request, lambda p: pieces.append((time.perf_counter(), p)))
+    return result, pieces
+
+
+def test_pieces_laid_end_to_end_are_the_finished_take(synthesizer: Synthesizer, long_speech: DecodedAudio) -> None:
+    t0 = time.perf_counter()
+    result, pieces = synthesizer_stream(synthesizer, long_speech, SynthesisRequest(style="calm", seed=2))
+    done = time.perf_counter()
+    n = result.motion.num_frames
+    assert n == math.ceil(long_speech.duration * 30 - 1e-6)
+    assert len(pieces) >= 3, "a 12 s take comes in several pieces"
+    assert [p.index for _, p in pieces] == list(range(len(pieces)))
+    starts = [p.start for _, p in pieces]
+    assert starts[0] == 0 and all(p.total == n for _, p in pieces)
+    assert all(a.start + a.motion.num_frames == b.start for (_, a), (_, b) in itertools.pairwise(pieces))
+    assert pieces[-1][1].start + pieces[-1][1].motion.num_frames == n
+    doc = result.document()
+    frames = [f for _, p in pieces for f in json.loads(json.dumps(p.document()))["frames"]]
+    assert frames == doc["frames"], "the pieces are the finished take's frames exactly"
+    assert pieces[0][0] - t0 < 0.8 * (done - t0), "the first piece comes well before the take is finished"
+    schema = json.loads((REPO_ROOT / "shared" / "motion.schema.json").read_text())
+    jsonschema.validate(doc, schema)
+    assert doc["meta"]["streamed"] is True and result.gamma is not None
+    first = pieces[0][1].document()
+    assert first["start"] == 0 and first["total"] == n and first["joints"] == doc["joints"] and first["fps"] == 30
+
+
+def test_the_first_chunk_is_cut_short_the_rest_are_the_batch_chunks(long_speech: DecodedAudio) -> None:
+    batch = plan_chunks(long_speech.samples, long_speech.sample_rate)
+    lead = 4.0  # the take is one 12 s chunk: shorter than the default lead
+    chunks = stream_chunks(long_speech.samples, long_speech.sample_rate, lead)
+    rate = long_speech.sample_rate
+    assert stream_chunks(long_speech.samples, rate) == batch and (batch[0].end - batch[0].start) / rate < LEAD_S * LEAD_SLACK
+    assert chunks[0].start == batch[0].start and chunks[-1].end == batch[-1].end
+    assert (chunks[0].end - chunks[0].start) / rate <= lead * LEAD_SLACK < (batch[0].end - batch[0].start) / rate
+    assert chunks[2:] == batch[1:] and chunks[1].end == batch[0].end == chunks[1].end and chunks[0].end == chunks[1].start
+
+
+def test_recognised_stream_gives_words_and_a_whole_take(synthesizer: Synthesizer, long_speech: DecodedAudio) -> None:
+    result, pieces = synthesizer_stream(synthesizer, long_speech, SynthesisRequest(seed=1))
+    words = [w.text for w in result.words]
+    assert {"hello", "everyone", "question"} <= set(words), words
+    assert result.motion.num_frames == math.ceil(long_speech.duration * 30 - 1e-6)
+    assert sum(p.motion.num_frames for _, p in pieces) == result.motion.num_frames
+    assert np.all(np.isfinite(result.motion.rotations))
+
+
+def test_silence_streams_a_take_without_words(synthesizer: Synthesizer) -> None:
+    silence = DecodedAudio(np.zeros(16000 * 3, np.float32), 16000, "wav", "pcm_s16le", 16000, 1)
+    result, pieces = synthesizer_stream(synthesizer, silence, SynthesisRequest())
+    assert result.words == [] and result.placements == []
+    assert sum(p.motion.num_frames for _, p in pieces) == result.motion.num_frames == 90
+
+
+def test_wrong_sample_rate_is_refused(synthesizer: Synthesizer) -> None:
+    audio = DecodedAudio(np.zeros(8000, np.float32), 8000, "wav", "pcm_s16le", 8000, 1)
+    with pytest.raises(SynthesisError, match="16000 Hz"):
+        synthesize_streamed(synthesizer, audio, SynthesisRequest(), lambda _: None)
+
+
+def test_the_shortest_take_is_one_piece(synthesizer: Synthesizer) -> None:
+    blip = DecodedAudio(np.zeros(1600, np.float32), 16000, "wav", "pcm_s16le", 16000, 1)  # 0.1 s: 3 frames
+    result, pieces = synthesizer_stream(synthesizer, blip, SynthesisRequest())
+    assert result.motion.num_frames == 3 and [p.motion.num_frames for _, p in pieces] == [3]
+    assert set(result.timings) >= {"transcribe", "retrieve", "generate", "blend", "first_piece", "stream"}
