@@ -20,7 +20,7 @@ import { axisAngle } from "./helpers";
 const frontendDir = resolve(dirname(fileURLToPath(import.meta.url)), "..");
 const bvhPath = process.env.GESTICULATE_BVH_FIXTURE ? resolve(process.env.GESTICULATE_BVH_FIXTURE) : resolve(frontendDir, "../build/fixtures/canonical.bvh");
 
-export async function loadBundled(id: string): Promise<Avatar> {
+async function loadBundled(id: string): Promise<Avatar> {
   const buf = readFileSync(resolve(frontendDir, "public/avatars", `${id}.glb`));
   const gltf = await new GLTFLoader().parseAsync(buf.buffer.slice(buf.byteOffset, buf.byteOffset + buf.byteLength) as ArrayBuffer, "");
   return new Avatar(gltf.scene, sk, 0);
