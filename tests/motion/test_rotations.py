@@ -93,3 +93,10 @@ def test_continuous_removes_sign_flips(quats):
     fixed = r.quat_continuous(flipped)
     assert np.all(np.sum(fixed[1:] * fixed[:-1], -1) > 0)
     np.testing.assert_allclose(r.quat_to_matrix(fixed), r.quat_to_matrix(seq), atol=1e-12)
+
+
+def test_heading_is_the_twist_about_the_vertical() -> None:
+    yaw = r.axis_angle_to_quat(np.array([0.0, 0.7, 0.0]))
+    tilt = r.axis_angle_to_quat(np.array([0.3, 0.0, 0.0]))
+    np.testing.assert_allclose(r.quat_heading(r.quat_multiply(yaw, tilt)), yaw, atol=1e-9)
+    np.testing.assert_allclose(r.quat_heading(tilt), [0.0, 0.0, 0.0, 1.0], atol=1e-9)

@@ -29,6 +29,11 @@ def feature_dim(skeleton: Skeleton) -> int:
     return ROOT_DIMS + 6 * skeleton.num_joints
 
 
+def joint_channels(joint: int) -> slice:
+    """The feature channels of one joint's 6D rotation."""
+    return slice(ROOT_DIMS + 6 * joint, ROOT_DIMS + 6 * (joint + 1))
+
+
 def upper_body_channels(skeleton: Skeleton) -> NDArray[np.bool_]:
     """(D,): the feature channels of the spine and everything above it (arms, hands, head).
 
@@ -37,7 +42,7 @@ def upper_body_channels(skeleton: Skeleton) -> NDArray[np.bool_]:
     """
     mask = np.zeros(feature_dim(skeleton), bool)
     for j in skeleton.subtree(skeleton.index("Spine")):
-        mask[ROOT_DIMS + 6 * j : ROOT_DIMS + 6 * (j + 1)] = True
+        mask[joint_channels(j)] = True
     return mask
 
 

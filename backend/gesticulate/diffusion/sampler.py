@@ -21,10 +21,18 @@ from gesticulate.audio.features import FEATURE_DIM
 from gesticulate.constants import FPS
 from gesticulate.diffusion.config import GeneratorConfig
 from gesticulate.diffusion.guidance import Denoise, Guidance, GuidedDenoiser
-from gesticulate.diffusion.representation import ROOT_VELOCITY, MotionBasis, Normalizer, features_to_motion, motion_to_features
+from gesticulate.diffusion.representation import (
+    ROOT_VELOCITY,
+    MotionBasis,
+    Normalizer,
+    features_to_motion,
+    joint_channels,
+    motion_to_features,
+)
 from gesticulate.diffusion.scheduler import DDIMScheduler
 from gesticulate.motion.filters import carry_residual, smooth_in_time
 from gesticulate.motion.motion import Motion, resample
+from gesticulate.motion.rotations import quat_to_6d, sixd_to_quat
 from gesticulate.paths import MODELS_DIR
 from gesticulate.skeleton import canonical_skeleton
 from gesticulate.text.encoder import EMBED_DIM
@@ -106,6 +114,18 @@ class Generator:
         """The canonical-skeleton motion of normalised features; the ground-plane path starts at ``start_xz``."""
         raw = self.normalizer.decode(np.asarray(features, np.float64))
         return features_to_motion(raw, canonical_skeleton(), FPS, start_xz, meta)
+
+    def joint_rotation(self, features: NDArray, joint: int) -> NDArray[np.float64]:
+        """(T, 4) local quaternions of one joint in normalised features."""
+        sl = joint_channels(joint)
+        return sixd_to_quat(np.asarray(features, np.float64)[:, sl] * self.normalizer.std[sl] + self.normalizer.mean[sl])
+
+    def with_joint_rotation(self, features: Array, joint: int, quats: NDArray) -> Array:
+        """``features`` with one joint's local rotation replaced by ``quats`` (T, 4)."""
+        sl = joint_channels(joint)
+        out = features.copy()
+        out[:, sl] = (quat_to_6d(quats) - self.normalizer.mean[sl]) / self.normalizer.std[sl]
+        return out
 
     def seed_features(self, seed_pose: Motion | None) -> Array:
         """(seed_frames, D): the frames a run starts from: the end of ``seed_pose``, or the mean pose standing still."""

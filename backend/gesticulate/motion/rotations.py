@@ -257,3 +257,12 @@ def quat_continuous(q: ArrayLike, axis: int = 0) -> Array:
     signs = np.cumprod(np.where(dots < 0.0, -1.0, 1.0), axis=0)
     out = np.concatenate([q[:1], q[1:] * signs], axis=0)
     return np.moveaxis(out, 0, axis)
+
+
+def quat_heading(q: ArrayLike) -> Array:
+    """The twist of ``q`` about the vertical (Y) axis: its heading, without lean or tilt."""
+    q = _as_float(q)
+    twist = np.zeros_like(q)
+    twist[..., 1], twist[..., 3] = q[..., 1], q[..., 3]
+    norm = np.linalg.norm(twist, axis=-1, keepdims=True)
+    return np.where(norm > 1e-9, twist / np.maximum(norm, 1e-12), quat_identity(q.shape[:-1]))

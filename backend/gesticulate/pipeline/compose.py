@@ -13,15 +13,17 @@ generator's normalised feature vectors.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from gesticulate.blending.clips import Clip, adopt_generated, known_frames
 from gesticulate.constants import FPS
-from gesticulate.diffusion.representation import upper_body_channels
+from gesticulate.diffusion.representation import joint_channels, upper_body_channels
 from gesticulate.diffusion.sampler import Conditions, Generator
 from gesticulate.library.store import GestureLibrary
+from gesticulate.motion.rotations import quat_conjugate, quat_heading, quat_multiply
 from gesticulate.retrieval.inference import Placement
 from gesticulate.skeleton import canonical_skeleton
 
@@ -60,4 +62,31 @@ def generate_around(
     channels = None if whole_body else upper_body_channels(canonical_skeleton())
     known, mask = known_frames(clips, n_frames, generator.feature_dim, channels)
     generated = generator.sample_features(cond, n_frames, seed, steps, rng, known, mask, progress)
-    return generated, clips if channels is None else adopt_generated(clips, generated, channels)
+    if channels is None:
+        return generated, clips
+    generated, clips = keep_torso_lean(generator, generated, clips)
+    return generated, adopt_generated(clips, generated, channels)
+
+
+def keep_torso_lean(generator: Generator, generated: Array, clips: list[Clip]) -> tuple[Array, list[Clip]]:
+    """The units' spines turned so that each torso leans as in the unit, over the generated hips.
+
+    The spine's rotation is local to the hips: over hips that tilt otherwise than the unit's own, the
+    unit's spine would lean the whole torso (measured: ~15 degrees on a captured wave). So the spine
+    keeps the unit's torso orientation relative to the body's heading, and the heading is the generated one.
+    """
+    sk = canonical_skeleton()
+    hips, spine = sk.index("Hips"), sk.index("Spine")
+    out = generated.copy()
+    turned = []
+    for c in clips:
+        h_gen = generator.joint_rotation(generated[c.start : c.stop], hips)
+        h_unit = generator.joint_rotation(c.features, hips)
+        s_unit = generator.joint_rotation(c.features, spine)
+        torso = quat_multiply(quat_conjugate(quat_heading(h_unit)), quat_multiply(h_unit, s_unit))  # heading-relative
+        s = quat_multiply(quat_conjugate(h_gen), quat_multiply(quat_heading(h_gen), torso))
+        feats = generator.with_joint_rotation(c.features, spine, s)
+        a, b = c.core
+        out[a:b, joint_channels(spine)] = feats[a - c.start : b - c.start, joint_channels(spine)]
+        turned.append(replace(c, features=feats))
+    return out, turned
