@@ -7,6 +7,7 @@
  * product of local rotations down the chain.
  */
 import skeletonDoc from "@shared/skeleton.json";
+import { FPS } from "./constants";
 
 export type Vec3 = readonly [number, number, number];
 
@@ -67,7 +68,7 @@ export function parseSkeleton(doc: unknown): SkeletonDef {
   for (const j of joints) if (j.parent >= 0) children[j.parent]?.push(j.index);
   return {
     name: typeof doc.name === "string" ? doc.name : "skeleton",
-    fps: typeof doc.fps === "number" ? doc.fps : 30,
+    fps: typeof doc.fps === "number" ? doc.fps : FPS,
     joints,
     index,
     children,

@@ -1,5 +1,6 @@
 /** The takes API (/api/takes): speech in, a take with motion out (see notes in frontend/README.md). */
 import { ApiError, errorMessage } from "./api";
+import { FPS, GAMMA_RANGE } from "./constants";
 
 export type TakeStatus = "queued" | "running" | "done" | "failed";
 const STATUSES: readonly TakeStatus[] = ["queued", "running", "done", "failed"];
@@ -29,7 +30,7 @@ export interface Take {
 }
 
 export const TAKE_ID = /^t_[0-9a-z_]{6,40}$/;
-export const GAMMA_RANGE = { min: -2, max: 1 } as const;
+export { GAMMA_RANGE };
 
 function rec(v: unknown): Record<string, unknown> | null {
   return typeof v === "object" && v !== null && !Array.isArray(v) ? (v as Record<string, unknown>) : null;
@@ -55,7 +56,7 @@ export function parseTake(raw: unknown): Take | null {
     filename: strOrNull(r.filename) ?? "speech",
     duration: numOrNull(r.duration),
     frames: numOrNull(r.frames),
-    fps: numOrNull(r.fps) ?? 30,
+    fps: numOrNull(r.fps) ?? FPS,
     style: strOrNull(r.style) ?? "",
     transcript: strOrNull(r.transcript),
     gammaRequested: numOrNull(r.gamma_requested),

@@ -4,6 +4,7 @@
  * Web Audio so it still plays aloud). The take plays once from the start while it records;
  * progress is the audio's position.
  */
+import { FPS } from "./constants";
 
 /** The first container / codec pair this browser's MediaRecorder can write, or null. */
 export function videoMimeType(isSupported: (type: string) => boolean): string | null {
@@ -43,7 +44,7 @@ export async function recordTake(opts: RecordOptions): Promise<Blob> {
   if (!type) throw new Error("this browser cannot record video (no MediaRecorder for WebM)");
   const { ctx, stream: sound } = audioStream(opts.audio);
   await ctx.resume();
-  const stream = new MediaStream([...opts.canvas.captureStream(opts.fps ?? 30).getVideoTracks(), ...sound.getAudioTracks()]);
+  const stream = new MediaStream([...opts.canvas.captureStream(opts.fps ?? FPS).getVideoTracks(), ...sound.getAudioTracks()]);
   const recorder = new MediaRecorder(stream, { mimeType: type, videoBitsPerSecond: 4_000_000 });
   const chunks: Blob[] = [];
   recorder.ondataavailable = (e) => {
