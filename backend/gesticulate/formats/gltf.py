@@ -313,92 +313,138 @@ def _lateral_pair(sk: Skeleton, j: int) -> tuple[int, int] | None:
 def character_glb(motion: Motion, glb: bytes) -> bytes:
     """A rigged character (its GLB bytes) with the take's animation appended, retargeted by joint name."""
     doc, binary = read_glb(glb)
-    sk = motion.skeleton
-    nodes: list[dict[str, object]] = doc.get("nodes", [])  # type: ignore[assignment]
-    skins: list[dict[str, object]] = doc.get("skins", [])  # type: ignore[assignment]
-    if not skins:
-        raise GltfError("the model has no skin (a rigged character is needed)")
-    parent = [-1] * len(nodes)
-    for i, n in enumerate(nodes):
-        for c in n.get("children", []):  # type: ignore[attr-defined]
-            parent[c] = i
-
-    # World matrices: the nodes' own, then every skin joint at its bind pose (inverse bind matrix inverted).
-    world: list[Array] = [np.eye(4)] * len(nodes)
-
-    def node_world(i: int) -> Array:
-        m = _node_matrix(nodes[i])
-        return m if parent[i] < 0 else node_world(parent[i]) @ m
-
-    world = [node_world(i) for i in range(len(nodes))]
-    accessors: list[dict[str, object]] = doc["accessors"]  # type: ignore[assignment]
+    rig = _Rig.read(doc, binary, motion.skeleton)
+    rig.reparent()
+    rig.set_bind_locals()
+    rotations, hip_local = rig.animate(motion)
     views: list[dict[str, object]] = doc["bufferViews"]  # type: ignore[assignment]
-    skin = skins[0]
-    acc = accessors[int(skin["inverseBindMatrices"])]  # type: ignore[call-overload]
-    view = views[int(acc["bufferView"])]  # type: ignore[call-overload]
-    start = int(view.get("byteOffset", 0)) + int(acc.get("byteOffset", 0))  # type: ignore[call-overload]
-    ibm = np.frombuffer(binary, dtype="<f4", count=16 * int(acc["count"]), offset=start)  # type: ignore[call-overload]
-    skin_joints: list[int] = skin["joints"]  # type: ignore[assignment]
-    for k, m in zip(skin_joints, ibm.reshape(-1, 4, 4).transpose(0, 2, 1).astype(np.float64), strict=True):
-        world[k] = np.asarray(np.linalg.inv(m), dtype=np.float64)
-    is_joint = set(skin_joints)
+    accessors: list[dict[str, object]] = doc["accessors"]  # type: ignore[assignment]
+    buffers = _Buffers(data=bytearray(binary), views=views, accessors=accessors)
+    doc["animations"] = [_animation(buffers, motion.fps, rotations, {rig.hips: hip_local}, str(motion.meta.get("name", "take")))]
+    buffer0: dict[str, object] = doc["buffers"][0]  # type: ignore[index]
+    buffer0["byteLength"] = len(buffers.data)
+    return _pack_glb(doc, bytes(buffers.data))
 
-    names = set(sk.names)
-    by_joint: dict[int, int] = {}
-    for i, n in enumerate(nodes):
-        joint_name = canonical_bone_name(str(n.get("name", "")), names)
-        if joint_name is not None and sk.index(joint_name) not in by_joint:
-            by_joint[sk.index(joint_name)] = i
-    if 0 not in by_joint:
-        raise GltfError("the model has no hips bone (Mixamo, Unreal-mannequin or Quaternius names expected)")
-    joint_of = {i: j for j, i in by_joint.items()}
 
-    # Bones under their canonical parent (Quaternius: feet off the root, legs off the body).
-    def ancestors(i: int) -> set[int]:
+@dataclass
+class _Rig:
+    """A character's node tree at its bind pose, and which of its bones are which canonical joints."""
+
+    doc: dict[str, object]
+    sk: Skeleton
+    nodes: list[dict[str, object]]
+    parent: list[int]
+    world: list[Array]  # each node's world matrix at the bind pose
+    skin_joints: set[int]
+    by_joint: dict[int, int]  # canonical joint -> node
+    joint_of: dict[int, int] = field(init=False)  # node -> canonical joint
+
+    def __post_init__(self) -> None:
+        self.joint_of = {i: j for j, i in self.by_joint.items()}
+
+    @property
+    def hips(self) -> int:
+        return self.by_joint[0]
+
+    @classmethod
+    def read(cls, doc: dict[str, object], binary: bytes, sk: Skeleton) -> _Rig:
+        nodes: list[dict[str, object]] = doc.get("nodes", [])  # type: ignore[assignment]
+        skins: list[dict[str, object]] = doc.get("skins", [])  # type: ignore[assignment]
+        if not skins:
+            raise GltfError("the model has no skin (a rigged character is needed)")
+        parent = [-1] * len(nodes)
+        for i, n in enumerate(nodes):
+            for c in n.get("children", []):  # type: ignore[attr-defined]
+                parent[c] = i
+
+        def node_world(i: int) -> Array:
+            m = _node_matrix(nodes[i])
+            return m if parent[i] < 0 else node_world(parent[i]) @ m
+
+        # World matrices: the nodes' own, then every skin joint at its bind pose (inverse bind matrix inverted).
+        world = [node_world(i) for i in range(len(nodes))]
+        skin = skins[0]
+        skin_joints: list[int] = skin["joints"]  # type: ignore[assignment]
+        for k, m in zip(skin_joints, _inverse_bind_matrices(doc, binary, skin), strict=True):
+            world[k] = np.asarray(np.linalg.inv(m), dtype=np.float64)
+        names = set(sk.names)
+        by_joint: dict[int, int] = {}
+        for i, n in enumerate(nodes):
+            joint_name = canonical_bone_name(str(n.get("name", "")), names)
+            if joint_name is not None and sk.index(joint_name) not in by_joint:
+                by_joint[sk.index(joint_name)] = i
+        if 0 not in by_joint:
+            raise GltfError("the model has no hips bone (Mixamo, Unreal-mannequin or Quaternius names expected)")
+        return cls(doc, sk, nodes, parent, world, set(skin_joints), by_joint)
+
+    def ancestors(self, i: int) -> set[int]:
         out: set[int] = set()
-        while parent[i] >= 0:
-            i = parent[i]
+        while self.parent[i] >= 0:
+            i = self.parent[i]
             out.add(i)
         return out
 
-    for j, i in sorted(by_joint.items()):
-        p = sk.parents[j]
-        if p >= 0 and p in by_joint and by_joint[p] not in ancestors(i):
-            old, new = parent[i], by_joint[p]
+    def reparent(self) -> None:
+        """Bones under their canonical parent (Quaternius: feet off the root, legs off the body)."""
+        for j, i in sorted(self.by_joint.items()):
+            p = self.sk.parents[j]
+            if p < 0 or p not in self.by_joint or self.by_joint[p] in self.ancestors(i):
+                continue
+            old, new = self.parent[i], self.by_joint[p]
             if old >= 0:
-                nodes[old]["children"] = [c for c in nodes[old]["children"] if c != i]  # type: ignore[attr-defined]
+                self.nodes[old]["children"] = [c for c in self.nodes[old]["children"] if c != i]  # type: ignore[attr-defined]
             else:
-                for scene in doc.get("scenes", []):  # type: ignore[attr-defined]
+                for scene in self.doc.get("scenes", []):  # type: ignore[attr-defined]
                     scene["nodes"] = [c for c in scene.get("nodes", []) if c != i]
-            nodes[new]["children"] = [*nodes[new].get("children", []), i]  # type: ignore[misc]
-            parent[i] = new
+            self.nodes[new]["children"] = [*self.nodes[new].get("children", []), i]  # type: ignore[misc]
+            self.parent[i] = new
 
-    # Every joint's local transform = its bind pose under its (new) parent.
-    for i in sorted(is_joint | set(joint_of)):
-        local = world[i] if parent[i] < 0 else np.linalg.inv(world[parent[i]]) @ world[i]
-        t, q, s = _decompose(local)
-        nodes[i].pop("matrix", None)
-        nodes[i].update(translation=t.tolist(), rotation=q.tolist(), scale=s.tolist())
+    def set_bind_locals(self) -> None:
+        """Every joint's local transform = its bind pose under its (new) parent."""
+        for i in sorted(self.skin_joints | set(self.joint_of)):
+            local = self.world[i] if self.parent[i] < 0 else np.linalg.inv(self.world[self.parent[i]]) @ self.world[i]
+            t, q, s = _decompose(local)
+            self.nodes[i].pop("matrix", None)
+            self.nodes[i].update(translation=t.tolist(), rotation=q.tolist(), scale=s.tolist())
 
-    pos = {i: world[i][:3, 3] for i in range(len(nodes))}
-    bind_rot = {i: _decompose(world[i])[1] for i in range(len(nodes))}
+    def order(self) -> list[int]:
+        """The rig's bones from the hips, parents before children (the order the rest corrections need)."""
+        out: list[int] = []
 
-    # Walk from the hips: parents before children; the order the rest corrections need.
-    hips = by_joint[0]
-    order: list[int] = []
+        def walk(i: int) -> None:
+            out.append(i)
+            for c in self.nodes[i].get("children", []):  # type: ignore[attr-defined]
+                if c in self.skin_joints or c in self.joint_of:
+                    walk(c)
 
-    def walk(i: int) -> None:
-        order.append(i)
-        for c in nodes[i].get("children", []):  # type: ignore[attr-defined]
-            if c in is_joint or c in joint_of:
-                walk(c)
+        walk(self.hips)
+        return out
 
-    walk(hips)
-    rest: dict[int, Array] = {}  # T_b: bone's world frame in the canonical T-pose (quaternion)
-    for i in order:
-        if i not in joint_of:
-            continue
-        j = joint_of[i]
+    def rest_frames(self, order: list[int]) -> dict[int, Array]:
+        """T_b per mapped bone: its world frame in the canonical T-pose, as a quaternion (rest correction D times bind)."""
+        sk = self.sk
+        pos = {i: self.world[i][:3, 3] for i in range(len(self.nodes))}
+        bind_rot = {i: _decompose(self.world[i])[1] for i in range(len(self.nodes))}
+        rest: dict[int, Array] = {}
+        for i in order:
+            if i not in self.joint_of:
+                continue
+            j = self.joint_of[i]
+            pairs = self._direction_pairs(i, j, pos)
+            if pairs:
+                a1, b1 = pairs[0]
+                a2, b2 = pairs[1] if len(pairs) > 1 else (None, None)
+                d = matrix_to_quat(_align(a1, b1, a2, b2))
+            else:
+                # Nothing to measure: keep the parent's correction D_p = T_p B_p^-1.
+                p_node = next((k for k, jj in self.joint_of.items() if jj == sk.parents[j] and k in rest), None)
+                d = IDENTITY if p_node is None else quat_multiply(rest[p_node], bind_rot[p_node] * CONJUGATE)
+            rest[i] = quat_multiply(d, bind_rot[i])
+        return rest
+
+    def _direction_pairs(self, i: int, j: int, pos: dict[int, Array]) -> list[tuple[Array, Array]]:
+        """(rig direction, canonical direction) pairs that fix bone ``i``'s frame: its children, a side axis, an end site."""
+        sk, by_joint = self.sk, self.by_joint
         pairs: list[tuple[Array, Array]] = []
         for c in _frame_children(sk, j):
             if c in by_joint:
@@ -411,42 +457,46 @@ def character_glb(motion: Motion, glb: bytes) -> bytes:
         if len(pairs) == 2 and lateral is not None and lateral[0] in by_joint and lateral[1] in by_joint:
             pairs[1] = (pos[by_joint[lateral[0]]] - pos[by_joint[lateral[1]]], sk.offsets[lateral[0]] - sk.offsets[lateral[1]])
         if not pairs and j in sk.end_sites:
-            end = next((c for c in nodes[i].get("children", []) if np.linalg.norm(pos[c] - pos[i]) > 0), None)  # type: ignore[attr-defined]
+            kids: list[int] = self.nodes[i].get("children", [])  # type: ignore[assignment]
+            end = next((c for c in kids if np.linalg.norm(pos[c] - pos[i]) > 0), None)
             if end is not None:
                 pairs.append((pos[end] - pos[i], sk.end_sites[j]))
-        if pairs:
-            a1, b1 = pairs[0]
-            a2, b2 = pairs[1] if len(pairs) > 1 else (None, None)
-            d = matrix_to_quat(_align(a1, b1, a2, b2))
-        else:
-            # Nothing to measure: keep the parent's correction D_p = T_p B_p^-1.
-            p_node = next((k for k, jj in joint_of.items() if jj == sk.parents[j] and k in rest), None)
-            d = IDENTITY if p_node is None else quat_multiply(rest[p_node], bind_rot[p_node] * CONJUGATE)
-        rest[i] = quat_multiply(d, bind_rot[i])
+        return pairs
 
-    # Per frame: world rotation G_j T_b for mapped bones, parent world * bind local for the others.
-    glob = global_rotations(sk, motion.rotations)  # (T, J, 4)
-    frames = motion.num_frames
-    top = bind_rot[parent[hips]] if parent[hips] >= 0 else IDENTITY
-    world_q: dict[int, Array] = {}
-    rotations: dict[int, Array] = {}
-    for i in order:
-        pw = world_q[parent[i]] if parent[i] in world_q else np.broadcast_to(top, (frames, 4))
-        local_bind = np.array(nodes[i]["rotation"], dtype=np.float64)
-        w = quat_multiply(glob[:, joint_of[i]], rest[i]) if i in joint_of else quat_multiply(pw, local_bind)
-        world_q[i] = w
-        rotations[i] = _unit_quats(quat_multiply(pw * CONJUGATE, w))
+    def animate(self, motion: Motion) -> tuple[dict[int, Array], Array]:
+        """Per-node local rotations (T, 4) and the hips' local translation (T, 3) for ``motion``.
 
-    # Hips: the canonical root's displacement from rest, scaled to the model's hips height.
-    scale = sk.offsets[0][1] / pos[hips][1]  # cm per model unit
-    hip_world = (motion.root_positions - sk.offsets[0]) / scale + pos[hips]
-    parent_world = world[parent[hips]] if parent[hips] >= 0 else np.eye(4)
-    hip_local = (np.linalg.inv(parent_world) @ np.c_[hip_world, np.ones(frames)].T).T[:, :3]
+        Mapped bones turn to ``G_j T_b`` in the world; the others keep their bind pose under their parent.
+        """
+        order = self.order()
+        rest = self.rest_frames(order)
+        glob = global_rotations(self.sk, motion.rotations)  # (T, J, 4)
+        frames = motion.num_frames
+        hips, parent = self.hips, self.parent
+        top = _decompose(self.world[parent[hips]])[1] if parent[hips] >= 0 else IDENTITY
+        world_q: dict[int, Array] = {}
+        rotations: dict[int, Array] = {}
+        for i in order:
+            pw = world_q[parent[i]] if parent[i] in world_q else np.broadcast_to(top, (frames, 4))
+            local_bind = np.array(self.nodes[i]["rotation"], dtype=np.float64)
+            w = quat_multiply(glob[:, self.joint_of[i]], rest[i]) if i in self.joint_of else quat_multiply(pw, local_bind)
+            world_q[i] = w
+            rotations[i] = _unit_quats(quat_multiply(pw * CONJUGATE, w))
+        # Hips: the canonical root's displacement from rest, scaled to the model's hips height.
+        hips_pos = self.world[hips][:3, 3]
+        scale = self.sk.offsets[0][1] / hips_pos[1]  # cm per model unit
+        hip_world = (motion.root_positions - self.sk.offsets[0]) / scale + hips_pos
+        parent_world = self.world[parent[hips]] if parent[hips] >= 0 else np.eye(4)
+        hip_local = (np.linalg.inv(parent_world) @ np.c_[hip_world, np.ones(frames)].T).T[:, :3]
+        return rotations, hip_local
 
-    buffers = _Buffers(data=bytearray(binary), views=views, accessors=accessors)
-    animations: list[dict[str, object]] = []
-    animations.append(_animation(buffers, motion.fps, rotations, {hips: hip_local}, str(motion.meta.get("name", "take"))))
-    doc["animations"] = animations
-    buffer0: dict[str, object] = doc["buffers"][0]  # type: ignore[index]
-    buffer0["byteLength"] = len(buffers.data)
-    return _pack_glb(doc, bytes(buffers.data))
+
+def _inverse_bind_matrices(doc: dict[str, object], binary: bytes, skin: dict[str, object]) -> Array:
+    """(J, 4, 4) row-major inverse bind matrices of a skin."""
+    accessors: list[dict[str, object]] = doc["accessors"]  # type: ignore[assignment]
+    views: list[dict[str, object]] = doc["bufferViews"]  # type: ignore[assignment]
+    acc = accessors[int(skin["inverseBindMatrices"])]  # type: ignore[call-overload]
+    view = views[int(acc["bufferView"])]  # type: ignore[call-overload]
+    start = int(view.get("byteOffset", 0)) + int(acc.get("byteOffset", 0))  # type: ignore[call-overload]
+    ibm = np.frombuffer(binary, dtype="<f4", count=16 * int(acc["count"]), offset=start)  # type: ignore[call-overload]
+    return ibm.reshape(-1, 4, 4).transpose(0, 2, 1).astype(np.float64)
