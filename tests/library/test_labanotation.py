@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from gesticulate.library.build import order_key, rounded, with_mirrors
+from gesticulate.library.build import by_meaning, order_key, rounded, with_mirrors
 from gesticulate.library.labanotation import (
     NOT_GESTURES,
     TYPES,
@@ -16,6 +16,7 @@ from gesticulate.library.labanotation import (
 )
 from gesticulate.library.pose import schedule
 from gesticulate.library.quality import max_rotation_step
+from gesticulate.library.texts import load_texts
 from gesticulate.motion.kinematics import forward_kinematics
 from gesticulate.motion.rotations import quat_normalize
 
@@ -105,7 +106,7 @@ def test_hands_aimed_across_the_body_do_not_cross(skeleton, drafts):
 
 def test_rendering_reproduces_the_committed_units(drafts, library):
     committed = [u for u in library.units if u.source == "labanotation"]
-    ordered = sorted(with_mirrors(drafts), key=order_key)
+    ordered = sorted(by_meaning(with_mirrors(drafts), load_texts()), key=order_key)
     assert len(ordered) == len(committed)
     for d, u in zip(ordered, committed, strict=True):
         assert (d.type, d.origin, d.variant, d.side) == (u.type, u.origin, u.variant, u.side)

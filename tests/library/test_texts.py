@@ -79,6 +79,10 @@ def test_sentences_for_rotates_over_the_pool():
     texts = LibraryTexts({"X": t})
     a, b = texts.sentences_for("X", 0), texts.sentences_for("X", 1)
     assert len(set(a)) == 4 and a != b and set(a) <= set(t.sentences)
+    long = TypeText("Y", "y.", ("y",), (), ("One two three four five six seven eight nine ten.", "Short one.", "Two words.",
+                                            "Three words here.", "Four words right here."))
+    short = LibraryTexts({"Y": long}).sentences_for("Y", 0, seconds=1.0)
+    assert len(short) == 4 and all(len(s.split()) <= 7 for s in short)
 
 
 def test_the_committed_texts_keep_their_rules():

@@ -70,7 +70,7 @@ def describe(drafts: list[Draft], texts: LibraryTexts) -> list[GestureUnit]:
         k = seen[d.type]
         seen[d.type] += 1
         description = f"{text.description} ({d.variant})"
-        sentences = texts.sentences_for(d.type, k)
+        sentences = texts.sentences_for(d.type, k, seconds=d.motion.duration)
         units.append(GestureUnit(
             id=f"{n}_{d.type}", type=d.type, description=description, sentences=sentences, keywords=text.keywords,
             source=d.source, licence=LICENCES[d.source], origin=d.origin, variant=d.variant, side=d.side,

@@ -25,6 +25,8 @@ MIN_SENTENCES = 30
 MIN_PARAPHRASE_SHARE = 1.0 / 3.0
 MIN_NEUTRAL = 500
 PER_UNIT = 4  # sentences stored (and spoken) with each unit in the library
+# espeak-ng's fastest rate (450 wpm) speaks about 7 words a second: a unit gets no sentence longer than that.
+MAX_WORDS_PER_S = 7.0
 
 _WORD = re.compile(r"[a-z0-9]+(?:'[a-z]+)?")
 _MERGED = re.compile(r"\s*\[([A-Z0-9_, ]+)\]\s*")
@@ -104,9 +106,13 @@ class LibraryTexts:
             return self.aliases[source_type]
         raise KeyError(f"source type {source_type} is neither a type in types.txt nor merged into one")
 
-    def sentences_for(self, kind: str, variant: int, count: int = PER_UNIT) -> tuple[str, ...]:
-        """``count`` sentences of the type; variants start at different offsets so they say different things."""
+    def sentences_for(self, kind: str, variant: int, count: int = PER_UNIT, seconds: float | None = None) -> tuple[str, ...]:
+        """``count`` sentences of the type; variants start at different offsets so they say different things.
+        With ``seconds``, only sentences that can be spoken in that time (``MAX_WORDS_PER_S``) where there are enough."""
         pool = self.types[kind].sentences
+        if seconds is not None:
+            fit = tuple(s for s in pool if len(words(s)) <= MAX_WORDS_PER_S * seconds)
+            pool = fit if len(fit) >= count else pool
         if not pool:
             return ()
         step = max(1, len(pool) // max(1, count))
