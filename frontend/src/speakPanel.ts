@@ -6,8 +6,9 @@
 import { el, errorText, type ShowMessage } from "./dom";
 import { parseMotion, type Motion } from "./motionJson";
 import { takePlaying } from "./playing";
-import { followTake, STAGE_LABELS, STAGES, stageStates, type ProgressUpdate } from "./progress";
+import { STAGE_LABELS, STAGES, stageStates, type ProgressUpdate } from "./progress";
 import { Recorder, type Recording } from "./recorder";
+import { TakeStream } from "./streamPlayer";
 import { canonicalSkeleton } from "./skeleton";
 import { createTake, fetchTake, fetchTakeAudio, fetchTakeMotion, takeGlbUrl, takeUrl, type Take, type TakeRequest } from "./takesApi";
 import { recordTake } from "./videoExport";
@@ -189,12 +190,14 @@ export class SpeakPanel {
     try {
       const take = await createTake({ ...req, style: req.style ?? this.ui.style.value, transcript: req.transcript ?? this.ui.transcript.value });
       this.onTakeChanged?.(take);
-      const final = await followTake(take.id, { onProgress: (p) => this.showProgress(p) });
+      // The take plays while it is made (streamPlayer.ts); the finished take then goes on from there.
+      const stream = new TakeStream(take, this.viewer, this.audio, (blob) => this.setAudio(blob));
+      const final = await stream.follow((p) => this.showProgress(p)).finally(() => stream.stop());
       this.onTakeChanged?.(final);
       if (final.status === "failed") throw new Error(final.error ?? "the take failed");
       if (final.status !== "done") throw new Error(`the take is still ${final.status}`);
       this.showProgress({ status: "done", stage: "save", fraction: 1, stageFraction: 1 });
-      await this.show(final);
+      await this.show(final, stream.position());
       return final;
     } catch (e) {
       this.showMessage(`Could not make the take: ${errorText(e)}`);
@@ -232,19 +235,26 @@ export class SpeakPanel {
     }
   }
 
-  private async show(take: Take): Promise<void> {
-    const current = this.nextToken();
-    this.viewer.status(`Loading ${take.filename}…`);
-    const [doc, audio] = await Promise.all([fetchTakeMotion(take.id), fetchTakeAudio(take.id)]);
-    if (!current()) return;
-    const motion: Motion = parseMotion(doc, canonicalSkeleton);
+  /** The take's speech in the audio element, ready to play. */
+  private async setAudio(blob: Blob): Promise<void> {
     if (this.audioUrl) URL.revokeObjectURL(this.audioUrl);
-    this.audioUrl = URL.createObjectURL(audio);
+    this.audioUrl = URL.createObjectURL(blob);
     this.audio.src = this.audioUrl;
     await metadata(this.audio);
+  }
+
+  /** Put a take on the stage; `resume`: it was streamed and plays on from there (its audio is loaded). */
+  private async show(take: Take, resume: { time: number; playing: boolean } | null = null): Promise<void> {
+    const current = this.nextToken();
+    if (!resume) this.viewer.status(`Loading ${take.filename}…`);
+    const [doc, audio] = await Promise.all([fetchTakeMotion(take.id), resume ? null : fetchTakeAudio(take.id)]);
+    if (!current()) return;
+    const motion: Motion = parseMotion(doc, canonicalSkeleton);
+    if (audio) await this.setAudio(audio);
     if (!current()) return;
     this.current = take;
-    this.viewer.load(motion, takePlaying(take.id), take.filename, { audio: this.audio });
+    this.viewer.load(motion, takePlaying(take.id), take.filename, { audio: this.audio, autoplay: resume?.playing ?? true });
+    if (resume) this.viewer.transport.seek(resume.time);
     this.timeline.set(Math.max(motion.duration, Number.isFinite(this.audio.duration) ? this.audio.duration : 0), takeSpans(motion.words, motion.segments));
     this.showResult(take, motion);
     this.onTakeChanged?.(take);
