@@ -50,9 +50,13 @@ test("a streamed take plays from its first piece; a seek past what arrived waits
   // It plays on by itself once the motion is there (or the finished take takes over from there).
   await expect.poll(() => audioTime(page), { timeout: 300_000, intervals: [250] }).toBeGreaterThan(60.5);
   expect((await stats(page))?.seekWaits).toBeGreaterThanOrEqual(1);
-  await expect.poll(async () => (await state(page)).takeId, { timeout: 300_000 }).not.toBeNull();
-  const take = await page.evaluate(async (id) => (await fetch(`/api/takes/${id}`)).json() as Promise<Record<string, unknown>>, (await state(page)).takeId);
+  // The finished take replaces the streamed motion: all its frames, the same take on the stage.
+  const id = (await state(page)).takeId as string;
+  const fetchTake = () => page.evaluate(async (tid) => (await fetch(`/api/takes/${tid}`)).json() as Promise<Record<string, unknown>>, id);
+  await expect.poll(async () => (await fetchTake()).status, { timeout: 300_000, intervals: [500] }).toBe("done");
+  const take = await fetchTake();
   expect(take.filename).toBe(basename(wav));
-  expect((await state(page)).numFrames).toBe(take.frames);
+  await expect.poll(async () => (await state(page)).numFrames, { timeout: 20_000 }).toBe(take.frames);
+  expect((await state(page)).takeId).toBe(id);
   expect(errors).toEqual([]);
 });
