@@ -1,27 +1,26 @@
 import numpy as np
 
 from gesticulate.constants import FPS
-from gesticulate.library import load_library
+from gesticulate.library.texts import load_texts
 from gesticulate.retrieval.augment import add_noise, pitch_shift, reverb, stretch_index, take
-from gesticulate.retrieval.data import TEST_VOICE, TRAIN_VOICES, make_items, spread_words
-from gesticulate.retrieval.inference import _stem
+from gesticulate.retrieval.data import NULL, TEST_VOICE, TRAIN_VOICES, Item, RetrievalData, make_items, spread_words
+from gesticulate.retrieval.inference import KeywordIndex
 from gesticulate.text.frames import frame_word_vectors
 
 
-def test_split_holds_out_sentences_and_voice() -> None:
-    items = make_items(load_library().units)
+def test_split_holds_out_sentences_and_voice_per_type_and_for_neutral_speech() -> None:
+    texts = load_texts()
+    items = make_items({k: t.sentences for k, t in texts.types.items()}, texts.neutral)
     train = [it for it in items if it.split == "train"]
     test = [it for it in items if it.split == "test"]
-    assert len(test) > 500 and len(train) > 2 * len(test)
     assert not ({it.text for it in train} & {it.text for it in test})
     assert {it.voice for it in test} == {TEST_VOICE.name}
-    assert TEST_VOICE.name not in {it.voice for it in train}
     assert {it.voice for it in train} == {v.name for v in TRAIN_VOICES}
-    # Every unit keeps training speech, in at least two voices.
-    by_unit: dict[int, set[str]] = {}
-    for it in train:
-        by_unit.setdefault(it.unit, set()).add(it.voice)
-    assert len(by_unit) == len(load_library()) and min(len(v) for v in by_unit.values()) >= 2
+    for kind in [*texts.types, NULL]:
+        n_test = sum(it.type == kind for it in test)
+        n_train = sum(it.type == kind for it in train)
+        assert n_test >= 1 and 2.5 <= n_train / n_test <= 3.5, kind
+    assert sum(it.type == NULL for it in test) >= 100
 
 
 def test_words_spread_over_the_voiced_span_by_length() -> None:
@@ -55,38 +54,45 @@ def test_augmentations_act_as_their_physics() -> None:
     assert len(idx) == 50 and take(f, idx).shape == (50, 44)
 
 
-def test_stem_matches_keyword_inflections() -> None:
-    assert _stem("Counting,") == _stem("count") == _stem("counts")
+def test_keyword_hits_take_inflections_and_phrases_in_order() -> None:
+    index = KeywordIndex([("wave", "hello"), ("go away",), ("thank you",)])
+    np.testing.assert_array_equal(index.hits(["She", "waved"]), [1, 0, 0])
+    np.testing.assert_array_equal(index.hits(["please", "go", "away", "now"]), [0, 1, 0])
+    np.testing.assert_array_equal(index.hits(["away", "we", "go"]), [0, 0, 0])
+    np.testing.assert_array_equal(index.hits(["thank", "you", "all"]), [0, 0, 1])
+    assert index.word_matches("Waving", 0) and not index.word_matches("away", 1)  # phrases match as phrases only
 
 
-def test_batches_never_repeat_a_unit_and_cover_the_epoch() -> None:
-    from gesticulate.retrieval.batches import unique_unit_batches
-    from gesticulate.retrieval.data import Item, RetrievalData
-
+def _toy(types: list[str], lengths: list[int], item_types: list[str]) -> RetrievalData:
     rng = np.random.default_rng(0)
-    items = [Item(u, k, "t", "v", 0, 100, 0, "train") for u in range(30) for k in range(4)]
+    items = [Item(f"s{i}", t, "v", 0, 150, "train") for i, t in enumerate(item_types)]
     audio = [np.zeros((int(rng.integers(40, 200)), 44), np.float16) for _ in items]
-    data = RetrievalData(items, audio, {}, [], [], [], [], np.zeros((0, 384)), [], np.zeros((0, 384)), [], [], [])
-    batches = unique_unit_batches(data, list(range(len(items))), 8, rng)
-    assert sorted(i for b in batches for i in b) == list(range(len(items)))
-    assert all(len({items[i].unit for i in b}) == len(b) <= 8 for b in batches)
+    motion = [np.zeros((n, 4), np.float16) for n in lengths]
+    names = sorted(set(types))
+    return RetrievalData(items, audio, {}, [[] for _ in items], [it.text for it in items], list(range(len(items))),
+                         np.zeros((len(items), 384)), [np.zeros((0, 384)) for _ in items], motion,
+                         [f"{i}_{t}" for i, t in enumerate(types)], types, [() for _ in types], names,
+                         [() for _ in names], np.zeros((len(names), 384)))
 
 
-def test_ceilings_count_what_an_ambiguous_sentence_allows() -> None:
-    from gesticulate.retrieval.data import Item, RetrievalData
-    from gesticulate.retrieval.evaluate import ceilings
+def test_batches_hold_each_type_once_and_cover_the_epoch() -> None:
+    from gesticulate.retrieval.batches import type_batches
 
-    # One held-out sentence spoken by units of types A, B, A; the two A units differ in length from each other.
-    items = [Item(u, 0, "same words", "v", 0, 100, 0, "test") for u in range(3)]
-    motion = [np.zeros((n, 4), np.float16) for n in (10, 10, 20)]
-    data = RetrievalData(items, [], {}, motion, [], [], [], np.zeros((0, 384)), [], np.zeros((0, 384)), ["a", "b", "c"],
-                         ["A", "B", "A"], [(), (), ()])
-    c = ceilings(data)
-    assert c["type_top1"] == 2 / 3 and c["top1_text_only"] == 1 / 3 and c["top1_text_and_length"] == 2 / 3
+    kinds = [f"T{k}" for k in range(20)]
+    data = _toy(kinds, [50] * 20, [kinds[i % 20] for i in range(120)])
+    batches = type_batches(data, list(range(120)), 8, np.random.default_rng(0))
+    covered = [i for b in batches for i in b]
+    assert len(covered) == len(set(covered)) >= 0.9 * 120  # only a chunk's last clips of one type can stay out
+    assert all(len({data.items[i].type for i in b}) == len(b) <= 8 for b in batches)
 
 
-def test_unit_texts_split_description_into_gloss() -> None:
-    from gesticulate.retrieval.data import unit_texts
+def test_a_clip_pairs_with_a_unit_of_its_type_near_its_length() -> None:
+    from gesticulate.retrieval.batches import pair_unit
 
-    d = "Raises the left hand: I volunteer, I have a question. (style active, take 001)"
-    assert unit_texts(d, ("raise", "hand")) == (d, "I volunteer, I have a question.", "raise hand")
+    data = _toy(["A", "A", "A", "B"], [40, 400, 60, 50], ["A", "B", NULL])
+    data.audio[0] = np.zeros((55, 44), np.float16)
+    assert pair_unit(data, 0, None) == 2
+    rng = np.random.default_rng(0)
+    assert {pair_unit(data, 0, rng) for _ in range(50)} == {0, 1, 2}  # all A units (PAIR_CHOICES >= 3)
+    assert pair_unit(data, 1, rng) == 3 and pair_unit(data, 2, rng) == -1
+    assert data.label(2) == len(data.types) and data.label(1) == 1

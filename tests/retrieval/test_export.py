@@ -26,11 +26,13 @@ def _save(cfg: RetrievalConfig, folder) -> tuple[RetrievalModel, MotionStats]:
     return model, stats
 
 
-@pytest.mark.parametrize("variant", ["full", "no_audio"])
+@pytest.mark.parametrize("variant", ["full", "no_audio", "no_keywords"])
 def test_onnx_encoders_match_torch_at_any_length(tmp_path, variant) -> None:
     import onnxruntime as ort
 
-    base = RetrievalConfig(train=TrainConfig(minutes=0.0))
+    from gesticulate.retrieval.evaluate import load_null
+
+    base = RetrievalConfig(model=replace(RetrievalConfig().model, n_keywords=7), train=TrainConfig(minutes=0.0))
     cfg = ablation(variant, replace(base, model=replace(base.model, width=32, frame_dim=16, seg_dim=24)))
     model, stats = _save(cfg, tmp_path / "ck")
     export_onnx(tmp_path / "ck", tmp_path / "onnx")
@@ -38,12 +40,15 @@ def test_onnx_encoders_match_torch_at_any_length(tmp_path, variant) -> None:
     speech = SpeechQueryEncoder(tmp_path / "onnx" / SPEECH_ONNX)
     motion = ort.InferenceSession(str(tmp_path / "onnx" / MOTION_ONNX), providers=["CPUExecutionProvider"])
     rng = np.random.default_rng(0)
+    np.testing.assert_allclose(load_null(tmp_path / "onnx"), model.null_point().detach().numpy(), atol=1e-6)
     for t in (17, 93, 700):
         a, x = rng.normal(size=(t, 44)).astype(np.float32), rng.normal(size=(t, 384)).astype(np.float32)
         s, m = rng.normal(size=384).astype(np.float32), rng.normal(size=(t, cfg.model.motion_dim)).astype(np.float32)
-        frames, seg = speech.encode(a, x, s)
+        k = (rng.random(7) < 0.3).astype(np.float32)
+        frames, seg = speech.encode(a, x, s, k)
         with torch.no_grad():
-            tf, ts = model.speech(torch.from_numpy(a)[None], torch.from_numpy(x)[None], torch.from_numpy(s)[None])
+            tf, ts = model.speech(torch.from_numpy(a)[None], torch.from_numpy(x)[None], torch.from_numpy(s)[None], None,
+                                  torch.from_numpy(k)[None])
             mf, ms = model.motion(torch.from_numpy(stats.apply(m))[None])
         assert frames.shape == (t, 16) and seg.shape == (24,)
         np.testing.assert_allclose(frames, tf[0].numpy(), atol=1e-4)

@@ -119,3 +119,18 @@ def test_bank_loss_counts_every_unit_and_its_type() -> None:
         return float(bank_infonce(q, bank, one, bank_types, 0.05, w))
 
     assert loss(between, 1.0) < loss(single, 1.0) and loss(single, 0.0) < loss(between, 0.0)
+
+
+def test_neutral_speech_targets_the_null_point_and_gestures_push_it_away() -> None:
+    from gesticulate.retrieval.losses import bank_infonce
+
+    bank = torch.nn.functional.normalize(torch.eye(4)[:3], dim=-1)
+    bank_types = torch.tensor([0, 0, 1])
+    null = torch.nn.functional.normalize(torch.tensor([0.0, 0.0, 0.0, 1.0]), dim=-1)
+    neutral_near, neutral_far = null[None], bank[:1]
+    none = torch.tensor([-1])
+    assert float(bank_infonce(neutral_near, bank, none, bank_types, 0.1, 0.5, null)) < \
+        float(bank_infonce(neutral_far, bank, none, bank_types, 0.1, 0.5, null))
+    one = torch.tensor([2])
+    assert float(bank_infonce(bank[2:3], bank, one, bank_types, 0.1, 0.5, null)) < \
+        float(bank_infonce(null[None], bank, one, bank_types, 0.1, 0.5, null))

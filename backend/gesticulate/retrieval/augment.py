@@ -27,12 +27,12 @@ class AugmentConfig:
     snr_db: tuple[float, float] = (5.0, 30.0)
     p_reverb: float = 0.3
     rt60_s: tuple[float, float] = (0.15, 0.6)
-    p_alt_text: float = 0.35  # text: one of the unit's library texts (description, gloss, keywords) in place of the sentence
     # Noise on the text inputs, per dimension: on the unit sentence embedding (0.05 is a noise vector of norm ~1),
-    # and on word features relative to each vector's RMS. For the linear text heads this acts as ridge
-    # regularisation, which is what carries over from ~3 training sentences per type to new ones.
+    # and on word features relative to each vector's RMS: regularisation that helps the text heads carry over
+    # to sentences they have not seen.
     sentence_noise: float = 0.05
     word_noise: float = 0.3
+    word_drop: float = 0.15  # words (and keyword hits) dropped, standing in for recogniser misses
 
 
 def stretch_index(n: int, factor: float) -> NDArray[np.float64]:

@@ -1,4 +1,9 @@
-"""Model inputs from the cached data: augmentation, cropping and padding (numpy)."""
+"""Model inputs from the cached data: pairing with a unit, augmentation, cropping and padding (numpy).
+
+A speech clip is paired at each draw with a unit of its type (one of the units whose length is
+nearest the clip's, so the stretch stays small) and its features are stretched to the unit's
+length; neutral clips have no unit and train only the null class.
+"""
 
 from __future__ import annotations
 
@@ -10,9 +15,12 @@ from numpy.typing import NDArray
 from gesticulate.audio.features import normalize
 from gesticulate.constants import FPS
 from gesticulate.retrieval.augment import AugmentConfig, augment_speech, stretch_index, take
-from gesticulate.retrieval.data import RetrievalData, spread_words
+from gesticulate.retrieval.data import NULL, RetrievalData, resample_time
+from gesticulate.retrieval.inference import KeywordIndex
 from gesticulate.text.frames import frame_word_vectors
 from gesticulate.transcript.words import Word
+
+PAIR_CHOICES = 4  # a clip pairs with one of the units of its type nearest it in length
 
 
 @dataclass
@@ -20,10 +28,11 @@ class Batch:
     audio: NDArray[np.float32]  # (B, T, 44)
     text: NDArray[np.float32]  # (B, T, 384)
     sentence: NDArray[np.float32]  # (B, 384)
-    motion: NDArray[np.float32]  # (B, T, D)
+    keywords: NDArray[np.float32]  # (B, K) which types' keywords were said
+    motion: NDArray[np.float32]  # (B, T, D); zeros for neutral clips
     valid: NDArray[np.bool_]  # (B, T)
-    units: NDArray[np.int64]
-    types: NDArray[np.int64]
+    units: NDArray[np.int64]  # -1 for neutral clips
+    types: NDArray[np.int64]  # len(types) for neutral clips
 
 
 @dataclass(frozen=True)
@@ -59,41 +68,51 @@ def pad(arrays: list[NDArray], length: int) -> NDArray[np.float32]:
     return out
 
 
-def sample(
-    data: RetrievalData, item: int, stats: MotionStats, rng: np.random.Generator | None,
-    aug: AugmentConfig | None, crop: int | None, word_drop: float = 0.25,
-    audio: NDArray | None = None, words: list[Word] | None = None, word_vecs: NDArray | None = None,
-    sentence: NDArray | None = None,
-) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """(audio, text frames, sentence embedding, motion) of one item; augmented when ``rng`` is given."""
+def pair_unit(data: RetrievalData, item: int, rng: np.random.Generator | None) -> int:
+    """A unit of the item's type near its length (the nearest one without ``rng``); -1 for neutral clips."""
     it = data.items[item]
+    if it.type == NULL:
+        return -1
+    units = [u for u, t in enumerate(data.unit_types) if t == it.type]
+    n = len(data.audio[item])
+    near = sorted(units, key=lambda u: (abs(np.log(len(data.motion[u]) / n)), u))[:PAIR_CHOICES]
+    return near[0] if rng is None else near[int(rng.integers(len(near)))]
+
+
+def sample(
+    data: RetrievalData, item: int, unit: int, stats: MotionStats, keywords: KeywordIndex, rng: np.random.Generator | None,
+    aug: AugmentConfig | None, crop: int | None, audio: NDArray | None = None, words: list[Word] | None = None,
+    word_vecs: NDArray | None = None, sentence: NDArray | None = None, motions: list[NDArray] | None = None,
+) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
+    """(audio, text frames, sentence embedding, keyword hits, motion) of one clip paired with ``unit``
+    (-1: none; the motion is then zeros); augmented when ``rng`` is given. ``motions``: the units' motions with
+    ``stats`` already applied (training computes them once)."""
     a = (data.audio[item] if audio is None else audio).astype(np.float32)
-    m = stats.apply(data.motion[it.unit])
-    n = min(len(a), len(m))
-    a, m = a[:n], m[:n]
     ws = data.words[item] if words is None else words
     vecs = data.word_vecs[data.sentence_of[item]] if word_vecs is None else word_vecs
     sent = np.asarray(data.sent_emb[data.sentence_of[item]] if sentence is None else sentence, np.float32)
-    scale = 1.0
+    if unit >= 0:  # the speech stretched to its unit's length, as the library times speech to motion
+        m = motions[unit] if motions is not None else stats.apply(data.motion[unit])
+        scale = len(m) / len(a)
+        a = resample_time(a, len(m))
+        ws = [Word(w.text, w.start * scale, w.end * scale) for w in ws]
+    else:
+        m = np.zeros((len(a), len(stats.mean) if stats.basis is None else stats.basis.shape[1]), np.float32)
+    n = len(a)
+    keep = np.ones(len(ws), bool)
     if rng is not None and aug is not None:
-        if data.alt_texts and ws and rng.random() < aug.p_alt_text:
-            # Few distinct training sentences per type: now and then the unit's library text (description, gloss
-            # or keywords) stands in for the sentence, spread over the same voiced span, so that the speech tower
-            # learns the type's meaning rather than its three sentences.
-            k = int(rng.integers(len(data.alt_texts[it.unit])))
-            ws = spread_words(data.alt_texts[it.unit][k], (ws[0].start, ws[-1].end))
-            vecs, sent = data.alt_vecs[it.unit][k], data.alt_emb[it.unit][k].astype(np.float32)
         if rng.random() < aug.p_speed:
-            scale = float(rng.uniform(*aug.speed))
-            idx = stretch_index(n, scale)
+            factor = float(rng.uniform(*aug.speed))
+            idx = stretch_index(n, factor)
             a, m = take(a, idx), take(m, idx)
+            ws = [Word(w.text, w.start / factor, w.end / factor) for w in ws]
         a = augment_speech(a, aug, rng)
         if len(vecs):
             rms = np.sqrt((vecs**2).mean(1, keepdims=True))
             vecs = vecs + aug.word_noise * rms * rng.normal(size=vecs.shape).astype(np.float32)
-            if word_drop > 0:
-                vecs = vecs * (rng.random(len(vecs)) >= word_drop)[:, None]  # stands in for ASR misses
-    ws = [Word(w.text, w.start / scale, w.end / scale) for w in ws]
+            keep = rng.random(len(vecs)) >= aug.word_drop
+            vecs = vecs * keep[:, None]
+    hits = keywords.hits([w.text for w, k in zip(ws, keep, strict=False) if k])
     t = frame_word_vectors(ws, vecs, len(a), FPS) if len(vecs) else np.zeros((len(a), 384), np.float32)
     a = normalize(a)
     if crop is not None and len(a) > crop:
@@ -102,54 +121,48 @@ def sample(
     if rng is not None and aug is not None:
         sent = sent + rng.normal(0.0, aug.sentence_noise, sent.shape).astype(np.float32)
         sent = sent / max(float(np.linalg.norm(sent)), 1e-6)
-    return a, t, sent, m
+    return a, t, sent, hits, m
 
 
 def make_batch(
-    data: RetrievalData, items: list[int], stats: MotionStats, rng: np.random.Generator | None,
-    aug: AugmentConfig | None, crop: int | None,
+    data: RetrievalData, items: list[int], stats: MotionStats, keywords: KeywordIndex, rng: np.random.Generator | None,
+    aug: AugmentConfig | None, crop: int | None, motions: list[NDArray] | None = None,
 ) -> Batch:
-    parts = [sample(data, i, stats, rng, aug, crop) for i in items]
+    units = [pair_unit(data, i, rng) for i in items]
+    parts = [sample(data, i, u, stats, keywords, rng, aug, crop, motions=motions) for i, u in zip(items, units, strict=True)]
     length = max(len(p[0]) for p in parts)
     valid = np.zeros((len(items), length), dtype=bool)
     for i, p in enumerate(parts):
         valid[i, : len(p[0])] = True
     return Batch(
         audio=pad([p[0] for p in parts], length), text=pad([p[1] for p in parts], length),
-        sentence=np.stack([p[2] for p in parts]), motion=pad([p[3] for p in parts], length), valid=valid,
-        units=np.array([data.items[i].unit for i in items], dtype=np.int64),
-        types=data.type_of[[data.items[i].unit for i in items]],
+        sentence=np.stack([p[2] for p in parts]), keywords=np.stack([p[3] for p in parts]),
+        motion=pad([p[4] for p in parts], length), valid=valid, units=np.array(units, dtype=np.int64),
+        types=np.array([data.label(i) for i in items], dtype=np.int64),
     )
 
 
-def unique_unit_batches(data: RetrievalData, items: list[int], batch: int, rng: np.random.Generator) -> list[list[int]]:
-    """One epoch of batches in which no unit appears twice (a repeat would be a false negative).
-
-    Items are bucketed by length inside random chunks, so that a batch pads little.
-    """
+def type_batches(data: RetrievalData, items: list[int], batch: int, rng: np.random.Generator) -> list[list[int]]:
+    """One epoch of batches in which no type appears twice: their units are each other's negatives (eq. 2),
+    and two clips of one type would pair with units of one type. Lengths are bucketed within random chunks."""
     order = rng.permutation(items).tolist()
     chunk = 12 * batch
     batches: list[list[int]] = []
     for c in range(0, len(order), chunk):
-        part = sorted(order[c : c + chunk], key=lambda i: len(data.audio[i]))
-        batches += _pack(data, part, batch)
+        pending = sorted(order[c : c + chunk], key=lambda i: len(data.audio[i]))
+        while pending:
+            seen: set[str] = set()
+            cur: list[int] = []
+            rest: list[int] = []
+            for i in pending:
+                t = data.items[i].type
+                if t in seen or len(cur) >= batch:
+                    rest.append(i)
+                else:
+                    seen.add(t)
+                    cur.append(i)
+            if len(cur) < 2:
+                break
+            batches.append(cur)
+            pending = rest
     return [batches[k] for k in rng.permutation(len(batches))]
-
-
-def _pack(data: RetrievalData, pending: list[int], batch: int) -> list[list[int]]:
-    batches: list[list[int]] = []
-    while pending:
-        seen: set[int] = set()
-        cur, rest = [], []
-        for i in pending:
-            u = data.items[i].unit
-            if u in seen or len(cur) >= batch:
-                rest.append(i)
-            else:
-                seen.add(u)
-                cur.append(i)
-        if len(cur) < 2:
-            break
-        batches.append(cur)
-        pending = rest
-    return batches

@@ -1,14 +1,22 @@
-"""``gesticulate train retrieval`` and ``eval retrieval``: data, the full model, the ablations, the tables."""
+"""``gesticulate train retrieval`` and ``eval retrieval``: data, the full model, the ablations, the tables;
+and the semantic evaluation on the BEAT2 take (labels against placements)."""
 
 from __future__ import annotations
 
 import json
 import time
 from dataclasses import replace
+from pathlib import Path
 
+import numpy as np
+
+from gesticulate.paths import REPO_ROOT
 from gesticulate.retrieval.data import BUILD_DIR, RetrievalData
 
 RUNS_DIR = BUILD_DIR / "runs"
+OLD_MODEL_DIR = REPO_ROOT / "build" / "retrieval-old"  # a copy of the previous models/retrieval, for its row
+BEAT2_TAKE = "2_scott_0_1_1"
+LABEL_TOLERANCE_S = 0.6  # a placement's word within this of a labelled word counts for it
 
 
 def _data(workers: int) -> RetrievalData:
@@ -20,26 +28,30 @@ def _data(workers: int) -> RetrievalData:
 
 
 def train_all(minutes: float, steps: int, ablation_minutes: float, ablation_steps: int, ablations: list[str],
-              threads: int = 2, workers: int = 2, ablation_width: int = 0) -> dict[str, dict[str, float]]:
-    """Train the full model (exported to models/retrieval) and each ablation with the short budget."""
-    from gesticulate.retrieval.config import RetrievalConfig, TrainConfig, ablation
+              threads: int = 2, workers: int = 2, ablation_width: int = 0, resume: bool = True) -> dict[str, dict[str, float]]:
+    """Train the full model (exported to models/retrieval) and each ablation with the short budget.
+
+    A run interrupted midway resumes from its last checkpoint (``resume``)."""
+    from gesticulate.retrieval.config import ModelConfig, RetrievalConfig, TrainConfig, ablation
     from gesticulate.retrieval.evaluate import evaluate_model
     from gesticulate.retrieval.export import OUT_DIR, export, export_onnx
     from gesticulate.retrieval.train import train
 
     t0 = time.time()
     data = _data(workers)
-    print(f"data: {len(data.items)} items, {len(data.unit_ids)} units ({time.time() - t0:.0f} s)", flush=True)
+    print(f"data: {len(data.items)} clips, {len(data.unit_ids)} units, {len(data.types)} types ({time.time() - t0:.0f} s)",
+          flush=True)
     done: dict[str, dict[str, float]] = {}
-    base = RetrievalConfig(train=TrainConfig(minutes=minutes, max_steps=steps, threads=threads))
+    base = RetrievalConfig(model=ModelConfig(n_keywords=len(data.types)),
+                           train=TrainConfig(minutes=minutes, max_steps=steps, threads=threads))
     if minutes > 0:
-        res = train(base, data, RUNS_DIR / "full")
+        res = train(base, data, RUNS_DIR / "full", resume=resume)
         export(RUNS_DIR / "full", data, OUT_DIR)
-        report = evaluate_model(OUT_DIR, data, robustness=True)
-        (OUT_DIR / "threshold.json").write_text(json.dumps(report["threshold"], indent=1) + "\n")
+        report = evaluate_model(OUT_DIR, data)
+        (OUT_DIR / "threshold.json").write_text(json.dumps(report["gesture"], indent=1) + "\n")
         done["full"] = {"steps": res.steps, "seconds": round(res.seconds, 1)}
-        print(f"full: {res.steps} steps in {res.seconds:.0f} s; segment top-1 {report['top1']:.3f}, frame {report['frame']:.3f}",
-              flush=True)
+        print(f"full: {res.steps} steps in {res.seconds:.0f} s; type top-1 {report['type_top1']:.3f}, "
+              f"frame {report['frame']:.3f} / in context {report['frame_in_context']:.3f}", flush=True)
     short = replace(base, train=replace(base.train, minutes=ablation_minutes, max_steps=ablation_steps))
     if ablation_width:
         # Smaller ablation models train more steps in the same minutes; compare them with "full_short", not "full".
@@ -47,7 +59,7 @@ def train_all(minutes: float, steps: int, ablation_minutes: float, ablation_step
     for name in ablations:
         cfg = ablation(name.removesuffix("_short") if name == "full_short" else name, short)
         cfg = replace(cfg, name=name)
-        res = train(cfg, data, RUNS_DIR / name)
+        res = train(cfg, data, RUNS_DIR / name, resume=resume)
         export_onnx(RUNS_DIR / name, RUNS_DIR / name / "onnx")
         done[name] = {"steps": res.steps, "seconds": round(res.seconds, 1)}
         print(f"{name}: {res.steps} steps in {res.seconds:.0f} s", flush=True)
@@ -63,82 +75,86 @@ def eval_all(asr_items: int = 0) -> dict[str, object]:
 
     data = _data(2)
     transcripts = transcribe(data, asr_items) if asr_items > 0 else load_transcripts()
-    out: dict[str, object] = {"table1": baselines(data)}
-    out["table1"]["ours"] = evaluate_model(OUT_DIR, data, robustness=True, transcripts=transcripts)  # type: ignore[index]
+    table1: dict[str, object] = baselines(data, old_model=OLD_MODEL_DIR)
+    table1["ours"] = evaluate_model(OUT_DIR, data, robustness=True, transcripts=transcripts)
     table5: dict[str, object] = {}
     for run in sorted(RUNS_DIR.glob("*/onnx")):
         if run.parent.name != "full":
             table5[run.parent.name] = evaluate_model(run, data)
-    out["table5"] = table5
-    out["runtime"] = query_cost()
-    out["split"] = {
-        "train_items": sum(it.split == "train" for it in data.items), "test_items": sum(it.split == "test" for it in data.items),
-        "test_sentences": len({it.text for it in data.items if it.split == "test"}),
-        "train_voices": sorted({it.voice for it in data.items if it.split == "train"}),
-        "test_voices": sorted({it.voice for it in data.items if it.split == "test"}),
+    test = [it for it in data.items if it.split == "test"]
+    return {
+        "table1": table1, "table5": table5, "runtime": query_cost(data),
+        "split": {
+            "train_clips": sum(it.split == "train" for it in data.items), "test_clips": len(test),
+            "test_gesture_sentences": sum(it.type != "" for it in test),
+            "test_neutral_sentences": sum(it.type == "" for it in test),
+            "types": len(data.types), "units": len(data.unit_ids),
+            "train_voices": sorted({it.voice for it in data.items if it.split == "train"}),
+            "test_voices": sorted({it.voice for it in test}),
+        },
     }
-    return out
+
+
+def _pc(d: dict, k: str) -> str:
+    return f"{100 * d[k]:6.2f}" if isinstance(d, dict) and k in d else "   n/a"
 
 
 def format_tables(r: dict) -> str:
     def row(name: str, d: dict) -> str:
-        def pc(k: str) -> str:
-            return f"{100 * d[k]:6.2f}" if k in d else "   n/a"
+        g = d.get("gesture", {})
+        wrong = f"{100 * g['wrong_type_share']:6.2f}" if "wrong_type_share" in g else "   n/a"
+        return (f"{name:44s} {_pc(d, 'frame')}  {_pc(d, 'frame_in_context')}  {_pc(d, 'type_top1')}  {_pc(d, 'type_top5')}  "
+                f"{_pc(g, 'precision')}  {_pc(g, 'recall')}  {wrong}")
 
-        return f"{name:40s} {pc('frame')}  {pc('type_top1')}  {pc('top1')}  {pc('top5')}"
-
-    head = f"{'':40s} {'frame':>6s}  {'type1':>6s}  {'unit1':>6s}  {'top5':>6s}"
+    head = (f"{'':44s} {'frame':>6s}  {'in ctx':>6s}  {'type1':>6s}  {'type5':>6s}  {'gest P':>6s}  {'gest R':>6s}  "
+            f"{'wrong':>6s}")
     t1 = r["table1"]
-    lines = ["Table 1 (held-out sentences x held-out voice), %; type1 = retrieved unit of the true type (headline)", head]
-    c = t1["ceiling"]
-    lines.append(f"{'ceiling (ambiguous sentences)':40s}    n/a  {100 * c['type_top1']:6.2f}  "
-                 f"{100 * c['top1_text_and_length']:6.2f}     n/a  (unit1 from text alone: {100 * c['top1_text_only']:.2f})")
-    for k in ("random", "keyword", "minilm_description", "minilm_type_centroid", "ours"):
-        lines.append(row(k, t1[k]))
+    lines = ["Table 1 (held-out sentences x held-out voice), %; type1 = top unit of the true type (headline); "
+             "gesture P/R: placed vs neutral sentences; wrong = placed with a wrong type", head]
+    names = {"random": "random", "keyword": "keyword matching", "minilm_description": "MiniLM sentence vs type description",
+             "minilm_type_centroid": "MiniLM sentence vs type centroid", "old_model": "previous model (issue #4)",
+             "ours": "ours"}
+    for k, label in names.items():
+        if k in t1:
+            lines.append(row(label, t1[k]))
     ours = t1["ours"]
     lines.append(row("ours without hubness correction", ours["no_hub_correction"]))
-    lines.append(row("ours, keyword-gated (run time)", ours["keyword_gated"]))
+    lines.append(row("ours, keyword-gated", ours["keyword_gated"]))
     lines.append(row("ours, audio + 10 dB SNR noise", ours["noise_10db"]))
     if "asr_subset" in ours:
         a = ours["asr_subset"]
-        lines.append(row(f"ours, pocketsphinx text (n={a['n']})", a["asr"]))
+        lines.append(row(f"ours, recognised ({a['engine']}, n={a['n']})", a["asr"]))
         lines.append(row(f"ours, true text, same {a['n']}", a["true_text"]))
-        lines.append(row(f"keyword, pocketsphinx text (n={a['n']})", a["keyword_asr"]))
     lines += ["", "Table 5 (ablations, short budget; compare with full_short), %", head]
     for k, v in r["table5"].items():
         lines.append(row(k, v))
     rt = r.get("runtime")
     if rt:
-        lines += ["", f"query cost: {rt['ms_per_window']} ms per window; {rt['audio_s']} s transcript ({rt['words']} words, "
-                  f"{rt['windows']} windows): features {rt['features_s']} s + retrieval {rt['retrieve_s']} s; "
-                  f"{rt['placements']} placements, {rt['placements_on_topic']} on topic"]
-    th = ours["threshold"]
-    lines += ["", f"threshold {th['threshold']:.3f}: precision {100 * th['precision']:.1f} %, recall {100 * th['recall']:.1f} % "
-              f"({th['criterion']})"]
+        lines += ["", f"run time on {rt['audio_s']} s of held-out speech ({rt['sentences']} sentences, {rt['words']} words): "
+                  f"{rt['ms_per_window']} ms per window, {rt['placements']} placements ({rt['per_minute']} per minute), "
+                  f"{rt['placements_on_topic']} on a sentence of their type"]
+    g = ours["gesture"]
+    lines += ["", f"no-gesture margin {g['margin']:.3f}: precision {100 * g['precision']:.1f} %, "
+              f"recall {100 * g['recall']:.1f} % ({g['criterion']})"]
     return "\n".join(lines)
 
 
-def query_cost(seconds: float = 60.0) -> dict[str, float]:
-    """Run-time cost of ``Retriever.retrieve`` on a transcript of held-out speech about ``seconds`` long."""
-    import numpy as np
-
+def query_cost(data: RetrievalData, seconds: float = 60.0) -> dict[str, float]:
+    """``Retriever.retrieve_features`` on held-out sentences (gesture and neutral) joined to about ``seconds``."""
     from gesticulate.audio.features import audio_features
-    from gesticulate.retrieval.data import LIB_AUDIO_DIR, audio_path, load, load_speech
+    from gesticulate.retrieval.data import audio_path, load_speech
     from gesticulate.retrieval.inference import WINDOW_WORDS, Retriever
     from gesticulate.transcript.words import Word
 
-    data = load()
     retriever = Retriever()
     test = [i for i, it in enumerate(data.items) if it.split == "test"]
     order = np.random.default_rng(3).permutation(test)
     waves, words, spans, t = [], [], [], 0.0
     for i in order:
         it = data.items[i]
-        uid = data.unit_ids[it.unit]
-        path = audio_path(uid, it)
-        y = load_speech(path if path.is_file() else LIB_AUDIO_DIR / f"{uid}_{it.sentence}.wav")
+        y = load_speech(audio_path(it))
         words += [Word(w.text, w.start + t, w.end + t) for w in data.words[i]]
-        spans.append((t, t + len(y) / 16000, data.unit_types[it.unit]))
+        spans.append((t, t + len(y) / 16000, it.type))
         waves.append(y)
         t += len(y) / 16000
         if t >= seconds:
@@ -150,8 +166,58 @@ def query_cost(seconds: float = 60.0) -> dict[str, float]:
     placements = retriever.retrieve_features(words, feats)
     t2 = time.perf_counter()
     windows = sum(max(1, len(words) - n + 1) for n in WINDOW_WORDS)
-    # A placement is on topic when its matched word lies in a sentence of the unit's type.
     on_topic = sum(any(a <= words[p.word].start < b and p.type == ty for a, b, ty in spans) for p in placements)
     return {"audio_s": round(t, 1), "words": len(words), "windows": windows, "features_s": round(t1 - t0, 2),
             "retrieve_s": round(t2 - t1, 2), "ms_per_window": round(1000 * (t2 - t1) / windows, 2),
-            "placements": len(placements), "placements_on_topic": on_topic, "sentences": len(spans)}
+            "placements": len(placements), "per_minute": round(60 * len(placements) / t, 2),
+            "placements_on_topic": on_topic, "sentences": len(spans)}
+
+
+def eval_semantic(data_root: Path, words_from: str = "recognised") -> dict[str, object]:
+    """The BEAT2 take: the retriever's placements against the labelled words (data/beat2_labels.json).
+
+    A placement counts for a label when its word lies within ``LABEL_TOLERANCE_S`` of the labelled word and has
+    its type; precision over placements, recall over labels, placements per minute of speech.
+    """
+    from gesticulate.audio.features import audio_features
+    from gesticulate.library.texts import load_texts
+    from gesticulate.retrieval.data import load_speech
+    from gesticulate.retrieval.inference import Retriever
+    from gesticulate.transcript.textgrid import read_textgrid
+    from gesticulate.transcript.words import normalize_word
+
+    take = data_root / "beat2" / BEAT2_TAKE
+    audio = load_speech(take.with_suffix(".wav")) if take.with_suffix(".wav").is_file() else None
+    if audio is None:
+        raise FileNotFoundError(f"{take}.wav not found")
+    aligned = [w for w in read_textgrid(take.with_suffix(".TextGrid")) if normalize_word(w.text)]
+    texts = load_texts()
+    labels = [(aligned[lab.word].start, lab.type) for s in texts.beat2 for lab in s.labels]
+    engine = "TextGrid alignment"
+    said = aligned
+    if words_from == "recognised":
+        from gesticulate.transcript.engines import AsrConfig, load_recognizer
+
+        rec = load_recognizer(AsrConfig.from_env(threads=1))
+        said = [w for w in rec.recognize(audio, 16000) if normalize_word(w.text)]
+        engine = type(rec).__name__
+    retriever = Retriever()
+    t0 = time.perf_counter()
+    placed = retriever.retrieve_features(said, audio_features(audio))
+    seconds = time.perf_counter() - t0
+    minutes = (aligned[-1].end - aligned[0].start) / 60.0
+
+    def hit(p_time: float, p_type: str, l_time: float, l_type: str) -> bool:
+        return p_type == l_type and abs(p_time - l_time) <= LABEL_TOLERANCE_S
+
+    ptimes = [(said[p.word].start, p.type) for p in placed]
+    tp = sum(any(hit(pt, pty, lt, lty) for lt, lty in labels) for pt, pty in ptimes)
+    found = sum(any(hit(pt, pty, lt, lty) for pt, pty in ptimes) for lt, lty in labels)
+    return {
+        "take": BEAT2_TAKE, "words": engine, "speech_minutes": round(minutes, 2), "labels": len(labels),
+        "placements": len(placed), "per_minute": round(len(placed) / minutes, 2),
+        "precision": tp / max(len(placed), 1), "recall": found / max(len(labels), 1), "retrieve_s": round(seconds, 2),
+        "placed": [{"word": p.word_text, "time": round(said[p.word].start, 2), "type": p.type, "unit": p.unit,
+                    "score": round(p.score, 3)} for p in placed],
+        "labelled": [{"time": round(t, 2), "type": ty} for t, ty in labels],
+    }

@@ -26,8 +26,14 @@ class ModelConfig:
     max_frames: int = 256  # positional table length after the high branch's 2x downsampling (= 512 input frames)
     use_audio: bool = True  # ablation: without the audio branch
     use_sentence: bool = True  # ablation: without the sentence-embedding (CLIP-role) branch
-    use_length: bool = True  # the clip's log length enters both segment embeddings
-    time_periods: tuple[float, ...] = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0)  # seconds; frame-level time features (() for none)
+    # The clip's log length entered both segment embeddings while speech was timed to its unit; clips are now
+    # per sentence and stretched to a unit of their type, so their length says nothing about the unit.
+    use_length: bool = False
+    # Frame-level time features (sinusoids of the time since the clip's start and until its end, periods in
+    # seconds): they answered the frame test by themselves (98.7 %), so they are off; () for none.
+    time_periods: tuple[float, ...] = ()
+    word_hidden: int = 256  # hidden width of the per-word MLP head (0: linear)
+    n_keywords: int = 0  # types whose keyword hits enter the segment embedding (set from the data; 0: none)
 
 
 @dataclass(frozen=True)
@@ -48,6 +54,7 @@ class LossConfig:
     # to tell identical sentences apart.
     type_positive: float = 0.5
     bank: float = 0.5  # weight of ``bank_infonce`` added to the total (0: in-batch negatives only, as the paper)
+    neutral: float = 0.5  # weight of the null-class loss on neutral speech (bank + null point, speech only)
 
 
 @dataclass(frozen=True)
@@ -58,6 +65,7 @@ class TrainConfig:
     lr: float = 2e-3
     weight_decay: float = 0.01
     crop: int = 200  # longest training clip in frames (random crop beyond)
+    neutral_batch: int = 8  # neutral sentences per step for the null class
     threads: int = 2
     seed: int = 0
     augment: AugmentConfig = field(default_factory=AugmentConfig)
@@ -113,6 +121,7 @@ def ablation(name: str, base: RetrievalConfig) -> RetrievalConfig:
         "no_audio_no_sentence": (replace(m, use_audio=False, use_sentence=False), lo),
         "no_distill": (m, replace(lo, distill=False)),
         "no_frame": (m, replace(lo, frame_level=False)),
+        "no_keywords": (replace(m, n_keywords=0), lo),
     }
     if name not in variants:
         raise KeyError(f"unknown ablation {name!r}; one of {sorted(variants)}")
@@ -120,4 +129,4 @@ def ablation(name: str, base: RetrievalConfig) -> RetrievalConfig:
     return replace(base, name=name, model=mm, loss=ll)
 
 
-ABLATIONS = ("no_audio", "no_sentence", "no_audio_no_sentence", "no_distill", "no_frame")
+ABLATIONS = ("no_audio", "no_sentence", "no_audio_no_sentence", "no_distill", "no_frame", "no_keywords")

@@ -1,14 +1,16 @@
-"""The retrieval data set: library units paired with espeak-ng speech of their example sentences.
+"""The retrieval data set: every written sentence of the library's texts, spoken by espeak-ng, beside the units.
 
-Held-out split, both ways at once: per gesture type about a quarter of its distinct example
-sentences are test sentences (never spoken in training, by any unit), and test speech uses a
-voice that no training sample uses. Training speech: every training sentence of every unit in
-two of the three training voices (pitch jittered), so each unit is heard in >= 3 voice/pitch
-variants. Audio is cached under ``build/retrieval-audio/``, features under ``build/retrieval/``.
+Speech clips are per sentence, not per unit: each type's >= 30 written sentences and the neutral
+sentences (which deserve no gesture: the null class). At training time a clip is paired with a
+unit of its type and its features are stretched to the unit's length, which is what the
+library's "rate tuned to the motion" does in the waveform. Held-out split, both ways at once:
+per type (and for the neutral sentences) ceil(25 %) of the sentences, ranked by a stable hash,
+are test sentences never heard in training, spoken by a voice training never hears. Training
+clips rotate over the three other voices with pitch jitter and a speaking rate of 140-200 wpm.
 
-Word times inside the synthetic speech are not known; the words are spread over the voiced
-span in proportion to their length in letters (espeak speaks at an even rate), which is what
-frame-aligned text features need. At run time the transcript's real word times are used.
+Audio is cached under ``build/retrieval-audio/``, features under ``build/retrieval/``. Word times
+inside synthetic speech are not known; words are spread over the voiced span in proportion to
+their letters (espeak speaks at an even rate). At run time the transcript's word times are used.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import subprocess
 import wave
 import zlib
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,22 +34,21 @@ from gesticulate.transcript.words import Word, normalize_text
 
 BUILD_DIR = REPO_ROOT / "build" / "retrieval"
 AUDIO_DIR = REPO_ROOT / "build" / "retrieval-audio"
-LIB_AUDIO_DIR = REPO_ROOT / "build" / "library-audio"
 TRAIN_VOICES = VOICES[:3]
 TEST_VOICE = VOICES[3]
 TEST_FRACTION = 0.25
 NOISE_SNR_DB = 10.0
+NULL = ""  # the type of a neutral sentence
+RATES = (140, 200)  # words per minute, training clips
 
 
 @dataclass(frozen=True)
 class Item:
-    unit: int  # index into the library's units
-    sentence: int  # index into the unit's sentences
     text: str
+    type: str  # NULL for a neutral sentence
     voice: str
     pitch: int
     rate: int
-    gap: int
     split: str  # "train" or "test"
 
 
@@ -55,34 +56,29 @@ def _stable(text: str) -> int:
     return zlib.crc32(text.encode())
 
 
-def split_sentences(units: list) -> set[str]:
-    """The held-out sentence texts: per type, the ceil(25 %) of its distinct sentences ranked first by a stable hash."""
-    by_type: dict[str, set[str]] = {}
-    for u in units:
-        by_type.setdefault(u.type, set()).update(u.sentences)
-    held: set[str] = set()
-    for texts in by_type.values():
-        ranked = sorted(texts, key=lambda t: (_stable(t), t))
-        k = max(1, int(np.ceil(TEST_FRACTION * len(ranked)))) if len(ranked) > 1 else 0
-        held.update(ranked[:k])
-    return held
+def held_out(sentences: list[str] | tuple[str, ...]) -> set[str]:
+    """The ceil(25 %) of the distinct sentences that rank first by a stable hash."""
+    ranked = sorted(set(sentences), key=lambda t: (_stable(t), t))
+    k = int(np.ceil(TEST_FRACTION * len(ranked))) if len(ranked) > 1 else 0
+    return set(ranked[:k])
 
 
-def make_items(units: list) -> list[Item]:
-    held = split_sentences(units)
+def make_items(by_type: dict[str, tuple[str, ...]], neutral: tuple[str, ...]) -> list[Item]:
     items: list[Item] = []
-    for ui, u in enumerate(units):
-        speech = {s.sentence: s for s in u.speech}
-        for k, text in enumerate(u.sentences):
-            s = speech[k]
-            if text in held:
-                items.append(Item(ui, k, text, TEST_VOICE.name, TEST_VOICE.pitch, s.rate, s.gap, "test"))
+    seen: set[str] = set()
+    for kind, sentences in [*sorted(by_type.items()), (NULL, neutral)]:
+        test = held_out(sentences)
+        for text in sorted(set(sentences)):
+            if text.lower() in seen:  # a sentence belongs to one type only
                 continue
-            # Two training voices per sentence, rotating; pitch jittered by a stable per-sample offset.
-            first = (ui + k) % len(TRAIN_VOICES)
-            for v in (TRAIN_VOICES[first], TRAIN_VOICES[(first + 1) % len(TRAIN_VOICES)]):
-                jitter = (_stable(f"{u.id}/{k}/{v.name}") % 21) - 10
-                items.append(Item(ui, k, text, v.name, v.pitch + jitter, s.rate, s.gap, "train"))
+            seen.add(text.lower())
+            h = _stable(text)
+            if text in test:
+                items.append(Item(text, kind, TEST_VOICE.name, TEST_VOICE.pitch, 165, "test"))
+            else:
+                v = TRAIN_VOICES[h % len(TRAIN_VOICES)]
+                rate = RATES[0] + (h >> 8) % (RATES[1] - RATES[0] + 1)
+                items.append(Item(text, kind, v.name, v.pitch + (h >> 16) % 21 - 10, rate, "train"))
     return items
 
 
@@ -108,7 +104,7 @@ def active_span(features: NDArray, fps: float = FPS) -> tuple[float, float]:
 
 
 def resample_time(x: NDArray, n: int) -> NDArray:
-    """Linear resampling of (T, C) along time to n frames (espeak's length is within ~5 % of the motion's)."""
+    """Linear resampling of (T, C) along time to n frames."""
     t = len(x)
     if t == n:
         return x
@@ -141,29 +137,22 @@ def add_noise(y: NDArray, snr_db: float, seed: int) -> NDArray:
     return (y + rng.normal(0.0, np.sqrt(p / 10 ** (snr_db / 10)), len(y))).astype(np.float32)
 
 
-def audio_path(unit_id: str, it: Item) -> Path:
-    return AUDIO_DIR / f"{unit_id}_{it.sentence}_{it.voice.replace('+', '-')}_{it.pitch}.wav"
+def audio_path(it: Item) -> Path:
+    return AUDIO_DIR / f"{_stable(it.text):08x}_{it.voice.replace('+', '-')}_{it.pitch}_{it.rate}.wav"
 
 
-def _job(args: tuple[str, Item, int, str]) -> tuple[NDArray, NDArray | None]:
+def _job(args: tuple[Item, str]) -> tuple[NDArray, NDArray | None]:
     from gesticulate.audio.features import audio_features
 
-    unit_id, it, frames, espeak = args
-    lib = LIB_AUDIO_DIR / f"{unit_id}_{it.sentence}.wav"
-    orig = VOICES[it.sentence % len(VOICES)]
-    if lib.is_file() and orig.name == it.voice and orig.pitch == it.pitch:
-        path = lib  # the library's own synthesis is exactly this sample
-    else:
-        path = audio_path(unit_id, it)
-        if not path.is_file():
-            path.parent.mkdir(parents=True, exist_ok=True)
-            cmd = [espeak, "-v", it.voice, "-p", str(it.pitch), "-s", str(it.rate), "-g", str(it.gap), "-w", str(path), it.text]
-            subprocess.run(cmd, check=True, capture_output=True)
+    it, espeak = args
+    path = audio_path(it)
+    if not path.is_file():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        cmd = [espeak, "-v", it.voice, "-p", str(it.pitch), "-s", str(it.rate), "-w", str(path), it.text]
+        subprocess.run(cmd, check=True, capture_output=True)
     y = load_speech(path)
-    clean = resample_time(audio_features(y), frames).astype(np.float16)
-    noisy = None
-    if it.split == "test":
-        noisy = resample_time(audio_features(add_noise(y, NOISE_SNR_DB, _stable(str(path)))), frames).astype(np.float16)
+    clean = audio_features(y).astype(np.float16)
+    noisy = audio_features(add_noise(y, NOISE_SNR_DB, _stable(str(path)))).astype(np.float16) if it.split == "test" else None
     return clean, noisy
 
 
@@ -179,68 +168,77 @@ def motion_features(motion: Motion) -> NDArray[np.float32]:
 
 @dataclass
 class RetrievalData:
-    """Everything training and evaluation read, as flat arrays with offsets."""
+    """Everything training and evaluation read, as lists of arrays."""
 
     items: list[Item]
-    audio: list[NDArray]  # per item (frames, 44) float16, at the unit's motion length
+    audio: list[NDArray]  # per item (frames, 44) float16 at the clip's own length
     noisy: dict[int, NDArray]  # test item index -> 10 dB SNR features
-    motion: list[NDArray]  # per unit (frames, D) float32
     words: list[list[Word]]  # per item, spread over the voiced span
     sentences: list[str]  # distinct texts, index for text features
     sentence_of: list[int]  # per item
     sent_emb: NDArray  # (S, 384) pooled sentence embeddings
     word_vecs: list[NDArray]  # per sentence (n_words, 384), last-layer word features
-    desc_emb: NDArray  # (units, 384) description embeddings (baseline)
+    motion: list[NDArray]  # per unit (frames, D) float16
     unit_ids: list[str]
     unit_types: list[str]
     unit_keywords: list[tuple[str, ...]]
-    alt_texts: list[tuple[str, ...]] = field(default_factory=list)  # per unit: its library texts (``unit_texts``)
-    alt_emb: list[NDArray] = field(default_factory=list)  # per unit (texts, 384) sentence embeddings of those
-    alt_vecs: list[list[NDArray]] = field(default_factory=list)  # per unit, per text (words, 384) word features
+    types: list[str]  # the library's types, sorted; index = class id
+    type_keywords: list[tuple[str, ...]]  # per type
+    desc_emb: NDArray  # (types, 384) embeddings of the type descriptions (baseline)
 
     @property
     def type_of(self) -> NDArray[np.int64]:
-        """Per unit, the index of its type among the sorted type names."""
-        names = sorted(set(self.unit_types))
-        index = {t: i for i, t in enumerate(names)}
+        """Per unit, the index of its type in ``types``."""
+        index = {t: i for i, t in enumerate(self.types)}
         return np.array([index[t] for t in self.unit_types], dtype=np.int64)
 
+    def label(self, item: int) -> int:
+        """The item's class: its type's index, or ``len(types)`` for a neutral sentence."""
+        t = self.items[item].type
+        return self.types.index(t) if t != NULL else len(self.types)
 
-def unit_texts(description: str, keywords: tuple[str, ...]) -> tuple[str, ...]:
-    """The library's own words for a unit, used as extra training text: the description, its gloss (what follows
-    the colon, without the provenance in brackets) and the keywords. About three example sentences per type are
-    too few for the speech tower to learn what a type means; these add the library's wording of the same meaning."""
-    head = description.split("(")[0].strip()
-    gloss = head.split(":", 1)[1].strip() if ":" in head else head
-    return description, gloss, " ".join(keywords)
+    def units_of(self) -> dict[int, list[int]]:
+        out: dict[int, list[int]] = {}
+        for u, t in enumerate(self.type_of.tolist()):
+            out.setdefault(t, []).append(u)
+        return out
 
 
 def build(workers: int = 2, out: Path = BUILD_DIR, limit: int | None = None) -> Path:
     """Synthesise, extract and cache; returns the cache folder. Re-running reuses audio already there.
 
-    ``limit`` keeps the first units only (tests); the split is decided on the whole library either way.
+    ``limit`` keeps that many items per split and type class (tests).
     """
     from gesticulate.library import load_library
     from gesticulate.library.speech import ESPEAK
+    from gesticulate.library.texts import load_texts
     from gesticulate.text.encoder import TextEncoder
 
-    lib = load_library()
-    items = make_items(lib.units)
-    units = lib.units[:limit] if limit else lib.units
-    items = [it for it in items if it.unit < len(units)]
+    texts = load_texts()
+    items = make_items({k: t.sentences for k, t in texts.types.items()}, texts.neutral)
+    if limit:
+        kept: dict[tuple[str, str], int] = {}
+        sel = []
+        for it in items:
+            key = (it.type, it.split)
+            if kept.get(key, 0) < limit:
+                kept[key] = kept.get(key, 0) + 1
+                sel.append(it)
+        items = sel
     AUDIO_DIR.mkdir(parents=True, exist_ok=True)
     out.mkdir(parents=True, exist_ok=True)
-    jobs = [(units[it.unit].id, it, units[it.unit].frames, ESPEAK) for it in items]
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        results = list(pool.map(_job, jobs, chunksize=16))
+        results = list(pool.map(_job, [(it, ESPEAK) for it in items], chunksize=16))
     audio = [r[0] for r in results]
     noisy_idx = [i for i, r in enumerate(results) if r[1] is not None]
-    motion = [motion_features(lib.motion(u.id)).astype(np.float16) for u in units]
+    lib = load_library()
+    motion = [motion_features(lib.motion(u.id)).astype(np.float16) for u in lib.units]
     sentences = sorted({it.text for it in items})
     enc = TextEncoder()
     sent_emb = enc.embed(sentences)
     word_vecs = [enc.word_features(normalize_text(s)) if normalize_text(s) else np.zeros((0, 384), np.float32) for s in sentences]
-    desc_emb = enc.embed([u.description for u in units])
+    types = sorted(texts.types)
+    desc_emb = enc.embed([texts.types[t].description for t in types])
     spans = np.array([active_span(a.astype(np.float32)) for a in audio], dtype=np.float32)
     np.savez(
         out / "data.npz",
@@ -248,45 +246,17 @@ def build(workers: int = 2, out: Path = BUILD_DIR, limit: int | None = None) -> 
         noisy=np.concatenate([results[i][1] for i in noisy_idx]), noisy_idx=np.array(noisy_idx),
         motion=np.concatenate(motion), motion_len=np.array([len(m) for m in motion]),
         spans=spans, sent_emb=sent_emb, desc_emb=desc_emb,
-        word_vecs=np.concatenate(word_vecs), word_len=np.array([len(w) for w in word_vecs]),
+        word_vecs=np.concatenate(word_vecs).astype(np.float16), word_len=np.array([len(w) for w in word_vecs]),
     )
     meta = {
         "items": [it.__dict__ for it in items],
         "sentences": sentences,
-        "units": [{"id": u.id, "type": u.type, "keywords": list(u.keywords)} for u in units],
+        "units": [{"id": u.id, "type": u.type, "keywords": list(u.keywords)} for u in lib.units],
+        "types": [{"name": t, "keywords": list(texts.types[t].keywords)} for t in types],
         "train_voices": [v.__dict__ for v in TRAIN_VOICES], "test_voice": TEST_VOICE.__dict__,
     }
     (out / "meta.json").write_text(json.dumps(meta) + "\n")
     return out
-
-
-ALT_FILE = "alt_text.npz"
-
-
-def _alt_text(folder: Path, unit_ids: list[str]) -> tuple[list[tuple[str, ...]], list[NDArray], list[list[NDArray]]]:
-    """Embeddings of every unit's ``unit_texts``, cached beside the data (rebuilt when the texts change)."""
-    from gesticulate.library import load_library
-
-    lib = load_library()
-    texts = [unit_texts(u.description, tuple(u.keywords)) for u in (lib.get(uid) for uid in unit_ids)]
-    flat = [t for ts in texts for t in ts]
-    path = folder / ALT_FILE
-    cached = None
-    if path.is_file():
-        with np.load(path) as z:
-            if z["texts"].tolist() == flat:
-                cached = (z["emb"], z["vecs"], z["vec_len"])
-    if cached is None:
-        from gesticulate.text.encoder import TextEncoder
-
-        enc = TextEncoder()
-        vecs = [enc.word_features(normalize_text(t)) if normalize_text(t) else np.zeros((0, 384), np.float32) for t in flat]
-        cached = (enc.embed(flat), np.concatenate(vecs).astype(np.float16), np.array([len(v) for v in vecs]))
-        np.savez(path, texts=np.array(flat), emb=cached[0], vecs=cached[1], vec_len=cached[2])
-    emb, vecs, lens = cached
-    per = _split(vecs.astype(np.float32), lens)
-    k = len(texts[0]) if texts else 0
-    return texts, [emb[i * k : (i + 1) * k] for i in range(len(texts))], [per[i * k : (i + 1) * k] for i in range(len(texts))]
 
 
 def _split(flat: NDArray, lengths: NDArray) -> list[NDArray]:
@@ -304,20 +274,13 @@ def load(folder: Path = BUILD_DIR) -> RetrievalData:
     test_lens = arr["audio_len"][arr["noisy_idx"]]
     noisy = dict(zip(arr["noisy_idx"].tolist(), _split(arr["noisy"], test_lens), strict=True))
     words = [spread_words(it.text, (float(a), float(b))) for it, (a, b) in zip(items, arr["spans"], strict=True)]
-    unit_ids = [u["id"] for u in meta["units"]]
-    alt_texts, alt_emb, alt_vecs = _alt_text(folder, unit_ids)
     return RetrievalData(
-        items=items, audio=audio, noisy=noisy, motion=_split(arr["motion"], arr["motion_len"]), words=words,
-        sentences=sentences, sentence_of=[index[it.text] for it in items], sent_emb=arr["sent_emb"],
-        word_vecs=_split(arr["word_vecs"], arr["word_len"]), desc_emb=arr["desc_emb"],
-        unit_ids=unit_ids, unit_types=[u["type"] for u in meta["units"]],
-        unit_keywords=[tuple(u["keywords"]) for u in meta["units"]], alt_texts=alt_texts, alt_emb=alt_emb, alt_vecs=alt_vecs,
+        items=items, audio=audio, noisy=noisy, words=words, sentences=sentences,
+        sentence_of=[index[it.text] for it in items], sent_emb=arr["sent_emb"],
+        word_vecs=[w.astype(np.float32) for w in _split(arr["word_vecs"], arr["word_len"])],
+        motion=_split(arr["motion"], arr["motion_len"]),
+        unit_ids=[u["id"] for u in meta["units"]], unit_types=[u["type"] for u in meta["units"]],
+        unit_keywords=[tuple(u["keywords"]) for u in meta["units"]],
+        types=[t["name"] for t in meta["types"]], type_keywords=[tuple(t["keywords"]) for t in meta["types"]],
+        desc_emb=arr["desc_emb"],
     )
-
-
-if __name__ == "__main__":
-    import sys
-    import time
-
-    t0 = time.time()
-    print(build(workers=int(sys.argv[1]) if len(sys.argv) > 1 else 2), f"{time.time() - t0:.0f} s")

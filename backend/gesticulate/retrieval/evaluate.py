@@ -1,29 +1,38 @@
-"""The paper's retrieval tables on the held-out split (numpy + onnxruntime; no torch).
+"""The retrieval tables on the held-out split (numpy + onnxruntime; no torch).
 
-Frame level (Table 1, left): for a speech frame i of a held-out query, search the true
-unit's motion frames in [i-25, i+50]; a hit when the most similar lies within [i-5, i+5];
-5000 samples. Segment level: the true unit's motion among all units of the library, by
-segment cosine; top-1 over 1000 trials (type-level top-1 and unit top-5 reported beside it,
-since units of one type share example sentences). Queries are held-out sentences spoken by
-the held-out voice. Robustness: the same queries with white noise at 10 dB SNR, and with
-pocketsphinx transcripts instead of the true text (on the subset transcribed).
+Queries are held-out sentences (never heard in training) spoken by the held-out voice.
+
+Segment level, headline: **type top-1**, the top unit among all the library's units has the
+query's type (mirror images and same-meaning gestures are one type, so the type is what a
+gesture means). Baselines in the same run: random, keyword matching, MiniLM sentence against
+type centroids, and the previous model (its types mapped by ``types.txt``).
+
+Gesture / no gesture: a query is placed when its best unit beats the no-gesture point by the
+margin; the margin is chosen for the best F1 on half the held-out sentences (by hash) and
+precision / recall are reported on the other half, with neutral sentences as the negatives.
+Wrong-type placements are counted separately.
+
+Frame level, two protocols side by side: the paper's (speech frame i of the clip, the paired
+unit's motion frames [i-25, i+50], a hit within +-5; 5000 samples) and "in context", where the
+query is the clip between two other held-out clips, so the speech window does not show where
+the clip begins or ends; only frames inside the clip are scored.
 """
 
 from __future__ import annotations
 
 import json
+import zlib
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-from gesticulate.retrieval.batches import MotionStats, sample
-from gesticulate.retrieval.data import BUILD_DIR, RetrievalData, load_speech
-from gesticulate.retrieval.inference import SpeechQueryEncoder, _stem
-from gesticulate.transcript.words import Word, normalize_text, normalize_word
+from gesticulate.retrieval.batches import MotionStats, pair_unit, sample
+from gesticulate.retrieval.data import BUILD_DIR, NULL, RetrievalData, audio_path, load_speech
+from gesticulate.retrieval.inference import KeywordIndex, SpeechQueryEncoder
+from gesticulate.transcript.words import Word, normalize_word
 
 FRAME_SAMPLES = 5000
-SEGMENT_TRIALS = 1000
 ASR_FILE = "asr.json"
 HUB_QUERIES = 1200  # training queries the hubness correction is measured on
 HUB_K = 10
@@ -33,22 +42,31 @@ def _identity_stats(dim: int) -> MotionStats:
     return MotionStats(np.zeros(dim, np.float32), np.ones(dim, np.float32))
 
 
-def encode_motion(onnx_path: Path, data: RetrievalData) -> tuple[list[NDArray], NDArray]:
+def encode_motion(onnx_path: Path, motions: list[NDArray]) -> tuple[list[NDArray], NDArray]:
     import onnxruntime as ort
 
     sess = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
     frames, segs = [], []
-    for m in data.motion:
+    for m in motions:
         f, s = sess.run(None, {"motion": m.astype(np.float32)[None]})
         frames.append(f[0])
         segs.append(s[0])
     return frames, np.stack(segs)
 
 
+def load_null(model_dir: Path) -> NDArray[np.float32]:
+    path = model_dir / "null.npy"
+    if path.is_file():
+        return np.load(path).astype(np.float32)
+    with np.load(model_dir / "library_embeddings.npz") as z:
+        return z["null"].astype(np.float32)
+
+
 def encode_queries(
-    speech: SpeechQueryEncoder, data: RetrievalData, items: list[int], noisy: bool = False,
+    speech: SpeechQueryEncoder, data: RetrievalData, items: list[int], keywords: KeywordIndex, noisy: bool = False,
     transcripts: dict[int, list[Word]] | None = None,
 ) -> tuple[list[NDArray], NDArray]:
+    """Frame and segment embeddings of each query, its speech stretched to its paired unit (the nearest in length)."""
     stats = _identity_stats(data.motion[0].shape[1])
     text_enc = None
     if transcripts is not None:
@@ -66,34 +84,37 @@ def encode_queries(
             kw["words"] = ws
             kw["word_vecs"] = text_enc.word_features(toks) if toks else np.zeros((0, 384), np.float32)
             kw["sentence"] = text_enc.embed([" ".join(toks)])[0]
-        a, t, s, _ = sample(data, i, stats, None, None, None, **kw)
-        f, g = speech.encode(a, t, s)
+        a, t, s, hits, _ = sample(data, i, pair_unit(data, i, None), stats, keywords, None, None, None, **kw)
+        f, g = speech.encode(a, t, s, hits if keywords.n else None)
         frames.append(f)
         segs.append(g)
     return frames, np.stack(segs)
 
 
-def hub_bias(speech: SpeechQueryEncoder, data: RetrievalData, m_seg: NDArray, seed: int = 0) -> NDArray[np.float32]:
+def hub_bias(speech: SpeechQueryEncoder, data: RetrievalData, m_seg: NDArray, keywords: KeywordIndex,
+             seed: int = 0) -> NDArray[np.float32]:
     """Per unit, half its mean cosine to its ``HUB_K`` nearest training queries (CSLS, Lample et al. 2018).
 
-    A few units lie close to most queries (hubs) and win for all of them; subtracting this from the cosine
-    (``cos - hub``, which ranks units as CSLS's ``2 cos - r_q - r_u`` does for one query) pushes hubs back.
-    Measured on training speech only, so the held-out split stays unseen.
+    Subtracting it from the cosine pushes back hub units that lie close to most queries. Measured on
+    training speech only, so the held-out split stays unseen.
     """
-    train = [i for i, it in enumerate(data.items) if it.split == "train"]
+    train = [i for i, it in enumerate(data.items) if it.split == "train" and it.type != NULL]
     pick = sorted(np.random.default_rng(seed).choice(train, size=min(HUB_QUERIES, len(train)), replace=False).tolist())
-    _, q = encode_queries(speech, data, pick)
+    _, q = encode_queries(speech, data, pick, keywords)
     sims = m_seg @ q.T  # (units, queries)
     k = min(HUB_K, sims.shape[1])
     return (0.5 * np.sort(sims, axis=1)[:, -k:].mean(1)).astype(np.float32)
 
 
 def frame_accuracy(q_frames: list[NDArray], m_frames: list[NDArray], units: list[int], rng: np.random.Generator,
-                   random_scores: bool = False) -> float:
+                   random_scores: bool = False, offsets: list[int] | None = None) -> float:
+    """The paper's frame test; ``offsets`` gives where each clip starts inside its query (context protocol)."""
     hits = 0
     for _ in range(FRAME_SAMPLES):
         k = int(rng.integers(len(q_frames)))
-        q, m = q_frames[k], m_frames[units[k]]
+        m = m_frames[units[k]]
+        off = offsets[k] if offsets is not None else 0
+        q = q_frames[k][off : off + len(m)]
         n = min(len(q), len(m))
         i = int(rng.integers(n))
         lo, hi = max(0, i - 25), min(n, i + 51)
@@ -102,47 +123,78 @@ def frame_accuracy(q_frames: list[NDArray], m_frames: list[NDArray], units: list
     return hits / FRAME_SAMPLES
 
 
-def segment_scores(scores: NDArray, units: list[int], types: list[str], rng: np.random.Generator) -> dict[str, float]:
-    """scores (queries, units); ties broken at random (keyword matching ties a lot)."""
-    top1 = type1 = top5 = 0
-    for _ in range(SEGMENT_TRIALS):
-        k = int(rng.integers(len(units)))
-        s = scores[k] + rng.random(scores.shape[1]) * 1e-6
-        order = np.argsort(-s)
-        top1 += order[0] == units[k]
-        type1 += types[order[0]] == types[units[k]]
-        top5 += units[k] in order[:5]
-    return {"top1": top1 / SEGMENT_TRIALS, "type_top1": type1 / SEGMENT_TRIALS, "top5": top5 / SEGMENT_TRIALS}
+def context_queries(speech: SpeechQueryEncoder, data: RetrievalData, items: list[int], keywords: KeywordIndex,
+                    seed: int = 0) -> tuple[list[NDArray], list[int]]:
+    """Each clip between two other held-out clips (their speech features and words joined), encoded as one window;
+    returns the frame embeddings and where the clip starts in each."""
+    from gesticulate.audio.features import normalize
+    from gesticulate.constants import FPS
+    from gesticulate.retrieval.data import resample_time
+    from gesticulate.text.frames import frame_word_vectors
+
+    rng = np.random.default_rng(seed)
+    out, offsets = [], []
+    for i in items:
+        before, after = (int(x) for x in rng.choice(items, size=2))
+        u = pair_unit(data, i, None)
+        mid = resample_time(data.audio[i].astype(np.float32), len(data.motion[u]))
+        parts = [data.audio[before].astype(np.float32), mid, data.audio[after].astype(np.float32)]
+        scale = len(mid) / len(data.audio[i])
+        starts = np.cumsum([0] + [len(p) for p in parts[:-1]])
+        ws: list[Word] = []
+        vecs = []
+        for k, (j, sc) in enumerate(((before, 1.0), (i, scale), (after, 1.0))):
+            t0 = starts[k] / FPS
+            ws += [Word(w.text, t0 + w.start * sc, t0 + w.end * sc) for w in data.words[j]]
+            vecs.append(data.word_vecs[data.sentence_of[j]])
+        audio = np.concatenate(parts)
+        v = np.concatenate(vecs)
+        text = frame_word_vectors(ws, v, len(audio), FPS) if len(v) else np.zeros((len(audio), 384), np.float32)
+        sent = data.sent_emb[data.sentence_of[i]]
+        f, _ = speech.encode(normalize(audio), text, sent, keywords.hits([w.text for w in ws]) if keywords.n else None)
+        out.append(f)
+        offsets.append(int(starts[1]))
+    return out, offsets
 
 
-def keyword_scores(data: RetrievalData, items: list[int], transcripts: dict[int, list[Word]] | None = None) -> NDArray:
-    """Hard-coded keyword matching: how many of a unit's keywords (stemmed) the query's words contain."""
-    kws = [{_stem(k) for k in ks} for ks in data.unit_keywords]
-    out = np.zeros((len(items), len(kws)))
-    for r, i in enumerate(items):
-        words = [w.text for w in transcripts[i]] if transcripts is not None else normalize_text(data.items[i].text)
-        stems = {_stem(w) for w in words}
-        out[r] = [len(stems & k) for k in kws]
-    return out
+def type_top1(unit_scores: NDArray, labels: list[int], unit_type: NDArray, rng: np.random.Generator) -> dict[str, float]:
+    """unit_scores (queries, units): the top unit's type against the query's; ties broken at random."""
+    s = unit_scores + rng.random(unit_scores.shape) * 1e-6
+    order = np.argsort(-s, axis=1)[:, :5]
+    top = unit_type[order]
+    lab = np.array(labels)
+    return {"type_top1": float((top[:, 0] == lab).mean()), "type_top5": float((top == lab[:, None]).any(1).mean())}
 
 
-def choose_threshold(best: NDArray, correct: NDArray) -> tuple[float, float, float]:
-    """The threshold with the best F1 of 'retrieved unit has the right type' over these queries; (t, P, R)."""
-    best_f1, best_t = -1.0, 0.0
-    for t in np.unique(best):
-        keep = best >= t
-        p = correct[keep].mean() if keep.any() else 0.0
-        r = (correct & keep).sum() / len(correct)
+def gesture_decision(margin_scores: NDArray, best_type: NDArray, labels: list[int], n_types: int,
+                     fit: NDArray) -> dict[str, object]:
+    """Gesture / no gesture from ``margin_scores`` (best unit less the no-gesture score): the margin with the
+    best F1 on the ``fit`` queries, precision, recall and wrong-type share on the others."""
+    lab = np.array(labels)
+    pos = lab < n_types
+
+    def pr(m: float, sel: NDArray) -> tuple[float, float, float]:
+        placed = (margin_scores >= m) & sel
+        tp = (placed & pos).sum()
+        p = tp / max(placed.sum(), 1)
+        r = tp / max((pos & sel).sum(), 1)
+        wrong = (placed & pos & (best_type != lab)).sum() / max(placed.sum(), 1)
+        return float(p), float(r), float(wrong)
+
+    best, margin = -1.0, 0.0
+    for m in np.unique(margin_scores[fit]):
+        p, r, _ = pr(float(m), fit)
         f1 = 2 * p * r / max(p + r, 1e-9)
-        if f1 > best_f1:
-            best_f1, best_t = f1, float(t)
-    return best_t, *precision_recall(best, correct, best_t)
+        if f1 > best:
+            best, margin = f1, float(m)
+    p, r, wrong = pr(margin, ~fit)
+    return {"margin": margin, "precision": p, "recall": r, "wrong_type_share": wrong,
+            "criterion": "best F1 (gesture sentences against neutral ones) on held-out sentences of even hash; "
+                         "precision / recall on the odd ones"}
 
 
-def precision_recall(best: NDArray, correct: NDArray, t: float) -> tuple[float, float]:
-    keep = best >= t
-    p = float(correct[keep].mean()) if keep.any() else 0.0
-    return p, float((correct & keep).sum() / len(correct))
+def fit_half(data: RetrievalData, items: list[int]) -> NDArray[np.bool_]:
+    return np.array([zlib.crc32(data.items[i].text.encode()) % 2 == 0 for i in items])
 
 
 def load_transcripts(folder: Path = BUILD_DIR) -> dict[int, list[Word]]:
@@ -150,122 +202,155 @@ def load_transcripts(folder: Path = BUILD_DIR) -> dict[int, list[Word]]:
     if not path.is_file():
         return {}
     doc = json.loads(path.read_text())
-    return {int(k): [Word(*w) for w in v] for k, v in doc.items()}
+    return {int(k): [Word(*w) for w in v] for k, v in doc["words"].items()}
 
 
 def transcribe(data: RetrievalData, n: int, folder: Path = BUILD_DIR, seed: int = 0) -> dict[int, list[Word]]:
-    """pocketsphinx transcripts of ``n`` held-out queries (one decoder, reused: ~1 s of CPU per second of speech)."""
-    from gesticulate.retrieval.data import LIB_AUDIO_DIR, audio_path
-    from gesticulate.transcript.recognize import decode_utterance, make_decoder, to_pcm16
+    """Transcripts of ``n`` held-out queries by the pipeline's recogniser (cached; the engine is recorded)."""
+    from gesticulate.transcript.engines import AsrConfig, load_recognizer
 
     test = [i for i, it in enumerate(data.items) if it.split == "test"]
     pick = sorted(np.random.default_rng(seed).choice(test, size=min(n, len(test)), replace=False).tolist())
     done = load_transcripts(folder)
-    dec = make_decoder()
+    rec = load_recognizer(AsrConfig.from_env(threads=1))
     for i in pick:
-        if i in done:
-            continue
-        it = data.items[i]
-        uid = data.unit_ids[it.unit]
-        path = audio_path(uid, it)
-        if not path.is_file():
-            path = LIB_AUDIO_DIR / f"{uid}_{it.sentence}.wav"
-        done[i] = decode_utterance(dec, to_pcm16(load_speech(path)))
-        (folder / ASR_FILE).write_text(json.dumps({str(k): [[w.text, w.start, w.end] for w in v] for k, v in done.items()}))
+        if i not in done:
+            done[i] = rec.recognize(load_speech(audio_path(data.items[i])), 16000)
+    doc = {"engine": type(rec).__name__, "words": {str(k): [[w.text, w.start, w.end] for w in v] for k, v in done.items()}}
+    (folder / ASR_FILE).write_text(json.dumps(doc))
     return done
+
+
+def asr_engine(folder: Path = BUILD_DIR) -> str:
+    path = folder / ASR_FILE
+    return str(json.loads(path.read_text()).get("engine", "")) if path.is_file() else ""
 
 
 def evaluate_model(model_dir: Path, data: RetrievalData, seed: int = 0, robustness: bool = False,
                    transcripts: dict[int, list[Word]] | None = None) -> dict[str, object]:
+    from gesticulate.retrieval.config import RetrievalConfig
+
+    cfg = RetrievalConfig.load(model_dir / "config.json")
+    keywords = KeywordIndex(data.type_keywords if cfg.model.n_keywords else [])
     test = [i for i, it in enumerate(data.items) if it.split == "test"]
-    units = [data.items[i].unit for i in test]
+    typed = [i for i in test if data.items[i].type != NULL]
+    labels = [data.label(i) for i in test]
     speech = SpeechQueryEncoder(model_dir / "speech_encoder.onnx")
-    m_frames, m_seg = encode_motion(model_dir / "motion_encoder.onnx", data)
-    hub = hub_bias(speech, data, m_seg)
-    q_frames, q_seg = encode_queries(speech, data, test)
-    rng = np.random.default_rng(seed)
-    scores = q_seg @ m_seg.T - hub  # what Retriever ranks by
-    out: dict[str, object] = {
-        "frame": frame_accuracy(q_frames, m_frames, units, rng),
-        **segment_scores(scores, units, data.unit_types, np.random.default_rng(seed + 1)),
-        "no_hub_correction": segment_scores(q_seg @ m_seg.T, units, data.unit_types, np.random.default_rng(seed + 1)),
-        # Close to the run-time keyword_gate: units with a spoken keyword first, by learned score (single-word
-        # keywords here; the Retriever also matches phrases such as "thank you").
-        "keyword_gated": segment_scores(scores + 1e3 * (keyword_scores(data, test) > 0), units, data.unit_types,
-                                        np.random.default_rng(seed + 1)),
-    }
+    m_frames, m_seg = encode_motion(model_dir / "motion_encoder.onnx", data.motion)
+    null = load_null(model_dir)
+    hub = hub_bias(speech, data, m_seg, keywords)
+    q_frames, q_seg = encode_queries(speech, data, test, keywords)
+    unit_type = data.type_of
+    n_types = len(data.types)
+    is_typed = np.array([lab < n_types for lab in labels])
+
+    def tables(q: NDArray, sel: NDArray, lab: list[int], fit: NDArray) -> dict[str, object]:
+        scores = q @ m_seg.T - hub
+        t = type_top1(scores[sel], [x for x, s in zip(lab, sel, strict=True) if s], unit_type, np.random.default_rng(seed + 1))
+        best_type = unit_type[scores.argmax(1)]
+        return {**t, "gesture": gesture_decision(scores.max(1) - q @ null, best_type, lab, n_types, fit)}
+
+    fit = fit_half(data, test)
+    out: dict[str, object] = tables(q_seg, is_typed, labels, fit)
+    out["no_hub_correction"] = type_top1((q_seg @ m_seg.T)[is_typed], [x for x in labels if x < n_types], unit_type,
+                                         np.random.default_rng(seed + 1))
+    kw_hits = np.stack([KeywordIndex(data.type_keywords).hits([w.text for w in data.words[i]]) for i in test])
+    gated = q_seg @ m_seg.T - hub + 1e3 * (kw_hits[:, unit_type] > 0)
+    out["keyword_gated"] = type_top1(gated[is_typed], [x for x in labels if x < n_types], unit_type,
+                                     np.random.default_rng(seed + 1))
+    typed_units = [pair_unit(data, i, None) for i in typed]
+    typed_frames = [q_frames[k] for k, i in enumerate(test) if data.items[i].type != NULL]
+    out["frame"] = frame_accuracy(typed_frames, m_frames, typed_units, np.random.default_rng(seed))
+    cf, offs = context_queries(speech, data, typed, keywords, seed)
+    out["frame_in_context"] = frame_accuracy(cf, m_frames, typed_units, np.random.default_rng(seed), offsets=offs)
     if robustness:
-        nf, ns = encode_queries(speech, data, test, noisy=True)
-        out["noise_10db"] = {"frame": frame_accuracy(nf, m_frames, units, np.random.default_rng(seed)),
-                             **segment_scores(ns @ m_seg.T - hub, units, data.unit_types, np.random.default_rng(seed + 1))}
+        _, ns = encode_queries(speech, data, test, keywords, noisy=True)
+        out["noise_10db"] = tables(ns, is_typed, labels, fit)
         if transcripts:
             sub = [i for i in test if i in transcripts]
-            su = [data.items[i].unit for i in sub]
-            af, asg = encode_queries(speech, data, sub, transcripts=transcripts)
-            cf, csg = encode_queries(speech, data, sub)
-            out["asr_subset"] = {
-                "n": len(sub),
-                "asr": {"frame": frame_accuracy(af, m_frames, su, np.random.default_rng(seed)),
-                        **segment_scores(asg @ m_seg.T - hub, su, data.unit_types, np.random.default_rng(seed + 1))},
-                "true_text": {"frame": frame_accuracy(cf, m_frames, su, np.random.default_rng(seed)),
-                              **segment_scores(csg @ m_seg.T - hub, su, data.unit_types, np.random.default_rng(seed + 1))},
-                "keyword_asr": segment_scores(keyword_scores(data, sub, transcripts), su, data.unit_types,
-                                              np.random.default_rng(seed + 1)),
-            }
-        # Threshold on half the held-out units, precision/recall on the other half.
-        best, arg = scores.max(1), scores.argmax(1)
-        correct = np.array([data.unit_types[a] == data.unit_types[u] for a, u in zip(arg, units, strict=True)])
-        fit = np.array([u % 2 == 0 for u in units])
-        t, p_fit, r_fit = choose_threshold(best[fit], correct[fit])
-        p, r = precision_recall(best[~fit], correct[~fit], t)
-        out["threshold"] = {"threshold": t, "precision_fit": p_fit, "recall_fit": r_fit, "precision": p, "recall": r,
-                            "criterion": "best F1 of type-correct retrieval on even units; P/R on odd units"}
+            sl = [data.label(i) for i in sub]
+            ssel = np.array([x < n_types for x in sl])
+            _, asg = encode_queries(speech, data, sub, keywords, transcripts=transcripts)
+            _, csg = encode_queries(speech, data, sub, keywords)
+            sfit = fit_half(data, sub)
+            out["asr_subset"] = {"n": len(sub), "engine": asr_engine(), "asr": tables(asg, ssel, sl, sfit),
+                                 "true_text": tables(csg, ssel, sl, sfit)}
     return out
 
 
-def baselines(data: RetrievalData, seed: int = 0) -> dict[str, dict[str, float]]:
+def keyword_type_scores(data: RetrievalData, items: list[int], transcripts: dict[int, list[Word]] | None = None) -> NDArray:
+    """Keyword matching: per type, whether one of its keywords is said (ties broken at random by the caller)."""
+    index = KeywordIndex(data.type_keywords)
+    said = [[w.text for w in (transcripts[i] if transcripts is not None else data.words[i])] for i in items]
+    return np.stack([index.hits(s) for s in said])
+
+
+def type_scores_table(scores: NDArray, labels: list[int], n_types: int, rng: np.random.Generator,
+                      fit: NDArray, null_scores: NDArray | None = None) -> dict[str, object]:
+    """Type top-1 of a per-type scorer on the gesture queries, and its gesture decision (a type scores above the
+    null score, or above 0 where there is none) with the same margin rule as ours."""
+    lab = np.array(labels)
+    s = scores + rng.random(scores.shape) * 1e-6
+    typed = lab < n_types
+    best = s.argmax(1)
+    out: dict[str, object] = {"type_top1": float((best[typed] == lab[typed]).mean()),
+                              "type_top5": float((np.argsort(-s, 1)[:, :5] == lab[:, None]).any(1)[typed].mean())}
+    margin = s.max(1) - (null_scores if null_scores is not None else 0.0)
+    out["gesture"] = gesture_decision(margin, best, labels, n_types, fit)
+    return out
+
+
+def baselines(data: RetrievalData, seed: int = 0, old_model: Path | None = None) -> dict[str, object]:
     test = [i for i, it in enumerate(data.items) if it.split == "test"]
-    units = [data.items[i].unit for i in test]
+    labels = [data.label(i) for i in test]
+    n = len(data.types)
+    fit = fit_half(data, test)
+    typed = [i for i, lab in zip(test, labels, strict=True) if lab < n]
+    units = [pair_unit(data, i, None) for i in typed]
     rng = np.random.default_rng(seed)
-    # Random: frame level searches random scores; segment level ranks all units at random.
     fake = [np.zeros((len(data.motion[u]), 1)) for u in units]
-    rand = {"frame": frame_accuracy(fake, [np.zeros((len(m), 1)) for m in data.motion], units, rng, random_scores=True),
-            **segment_scores(np.zeros((len(test), len(data.unit_ids))), units, data.unit_types, np.random.default_rng(seed + 1))}
-    kw = segment_scores(keyword_scores(data, test), units, data.unit_types, np.random.default_rng(seed + 1))
+    out: dict[str, object] = {
+        "random": {"frame": frame_accuracy(fake, [np.zeros((len(m), 1)) for m in data.motion], units, rng, random_scores=True),
+                   **type_scores_table(np.zeros((len(test), n)), labels, n, np.random.default_rng(seed + 1), fit,
+                                       np.random.default_rng(seed + 2).random(len(test)))},
+        "keyword": type_scores_table(keyword_type_scores(data, test), labels, n, np.random.default_rng(seed + 1), fit),
+    }
     q = data.sent_emb[[data.sentence_of[i] for i in test]]
-    desc = segment_scores(q @ data.desc_emb.T, units, data.unit_types, np.random.default_rng(seed + 1))
-    cent = segment_scores(q @ type_centroids(data).T, units, data.unit_types, np.random.default_rng(seed + 1))
-    return {"random": rand, "keyword": kw, "minilm_description": desc, "minilm_type_centroid": cent,
-            "ceiling": ceilings(data)}
+    cent, null_c = type_centroids(data)
+    out["minilm_type_centroid"] = type_scores_table(q @ cent.T, labels, n, np.random.default_rng(seed + 1), fit, q @ null_c)
+    out["minilm_description"] = type_scores_table(q @ data.desc_emb.T, labels, n, np.random.default_rng(seed + 1), fit)
+    if old_model is not None and (old_model / "speech_encoder.onnx").is_file():
+        out["old_model"] = old_model_scores(old_model, data, test, labels, fit, seed)
+    return out
 
 
-def type_centroids(data: RetrievalData) -> NDArray:
-    """(units, 384): per unit, the normalised mean MiniLM embedding of its type's training sentences and library texts.
-
-    The strongest text-only baseline without learning: it sees all the text our model trains on.
-    """
-    types = data.type_of
-    acc = np.zeros((types.max() + 1, data.sent_emb.shape[1]))
+def type_centroids(data: RetrievalData) -> tuple[NDArray, NDArray]:
+    """(types, 384) normalised mean MiniLM embedding of each type's training sentences, and that of the neutral ones."""
+    acc = np.zeros((len(data.types) + 1, data.sent_emb.shape[1]))
     for i, it in enumerate(data.items):
         if it.split == "train":
-            acc[types[it.unit]] += data.sent_emb[data.sentence_of[i]]
-    for u, emb in enumerate(data.alt_emb):
-        acc[types[u]] += emb.sum(0)
+            acc[data.label(i)] += data.sent_emb[data.sentence_of[i]]
     acc /= np.maximum(np.linalg.norm(acc, axis=1, keepdims=True), 1e-9)
-    return acc[types]
+    return acc[:-1], acc[-1]
 
 
-def ceilings(data: RetrievalData) -> dict[str, float]:
-    """The best any method can score on these queries. A held-out sentence spoken by units of several types
-    (e.g. "I have a question." for both RAISE_LEFT_HAND and RAISE_RIGHT_HAND) can name only one type; one spoken
-    by several units can name only one unit, unless the clip's length (the speech was timed to the motion) tells
-    them apart; mirrored units have equal lengths."""
-    test = [i for i, it in enumerate(data.items) if it.split == "test"]
-    by_text: dict[str, list[int]] = {}
-    for i in test:
-        by_text.setdefault(data.items[i].text, []).append(data.items[i].unit)
-    n = len(test)
-    type_best = sum(max(np.unique([data.unit_types[u] for u in us], return_counts=True)[1]) for us in by_text.values())
-    lens = [len(m) for m in data.motion]
-    return {"type_top1": type_best / n, "top1_text_only": len(by_text) / n,
-            "top1_text_and_length": sum(len({lens[u] for u in us}) for us in by_text.values()) / n}
+def old_model_scores(folder: Path, data: RetrievalData, test: list[int], labels: list[int], fit: NDArray,
+                     seed: int) -> dict[str, object]:
+    """The previous retriever (issue #4: 86 types, no null class) on these queries: its top unit's type, mapped to
+    today's types by types.txt; its keyword-free threshold decides gesture / no gesture."""
+    from gesticulate.library.texts import load_texts
+
+    texts = load_texts()
+    old_units = json.loads((folder / "library_units.json").read_text())
+    old_types = np.array([data.types.index(texts.meaning_of(u["type"])) for u in old_units])
+    with np.load(folder / "library_embeddings.npz") as z:
+        seg, hub = z["segment"].astype(np.float32), z["hub"].astype(np.float32)
+    threshold = float(json.loads((folder / "threshold.json").read_text())["threshold"])
+    speech = SpeechQueryEncoder(folder / "speech_encoder.onnx")
+    _, q = encode_queries(speech, data, test, KeywordIndex([]))
+    scores = q @ seg.T - hub
+    per_type = np.full((len(test), len(data.types)), -np.inf)
+    for t in np.unique(old_types):
+        per_type[:, t] = scores[:, old_types == t].max(1)
+    return type_scores_table(per_type, labels, len(data.types), np.random.default_rng(seed + 1), fit,
+                             np.full(len(test), threshold))

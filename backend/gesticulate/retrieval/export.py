@@ -20,6 +20,7 @@ SPEECH_ONNX = "speech_encoder.onnx"
 MOTION_ONNX = "motion_encoder.onnx"
 LIBRARY_NPZ = "library_embeddings.npz"
 LIBRARY_JSON = "library_units.json"
+NULL_NPY = "null.npy"  # the no-gesture point, beside each exported model
 ANCHOR_HALF = 5  # frames either side of a unit's one-third point kept as its placement anchor
 
 
@@ -32,8 +33,17 @@ class _Speech(nn.Module):
         return self.enc(audio, text, sentence, None)
 
 
+class _SpeechKeywords(_Speech):
+    def forward(self, audio: Tensor, text: Tensor, sentence: Tensor, keywords: Tensor) -> tuple[Tensor, Tensor]:  # type: ignore[override]
+        return self.enc(audio, text, sentence, None, keywords)
+
+
 class _Motion(nn.Module):
     """The motion encoder with its input standardisation inside, so raw motion features go in."""
+
+    mean: Tensor
+    std: Tensor
+    basis: Tensor
 
     def __init__(self, enc: nn.Module, stats: MotionStats) -> None:
         super().__init__()
@@ -53,10 +63,14 @@ def export_onnx(folder: Path, out: Path) -> RetrievalConfig:
     out.mkdir(parents=True, exist_ok=True)
     t = 40
     m = cfg.model
+    inputs: tuple[Tensor, ...] = (torch.zeros(1, t, m.audio_dim), torch.zeros(1, t, m.text_dim), torch.zeros(1, m.text_dim))
+    names = ["audio", "text", "sentence"]
+    speech: nn.Module = _Speech(model.speech)
+    if m.n_keywords:
+        inputs, names, speech = (*inputs, torch.zeros(1, m.n_keywords)), [*names, "keywords"], _SpeechKeywords(model.speech)
     with torch.no_grad():
         torch.onnx.export(
-            _Speech(model.speech), (torch.zeros(1, t, m.audio_dim), torch.zeros(1, t, m.text_dim), torch.zeros(1, m.text_dim)),
-            str(out / SPEECH_ONNX), input_names=["audio", "text", "sentence"], output_names=["frames", "segment"],
+            speech, inputs, str(out / SPEECH_ONNX), input_names=names, output_names=["frames", "segment"],
             dynamic_axes={"audio": {1: "T"}, "text": {1: "T"}, "frames": {1: "T"}}, opset_version=17, dynamo=False,
         )
         torch.onnx.export(
@@ -65,6 +79,7 @@ def export_onnx(folder: Path, out: Path) -> RetrievalConfig:
             dynamic_axes={"motion": {1: "T"}, "frames": {1: "T"}}, opset_version=17, dynamo=False,
         )
     cfg.save(out / "config.json")
+    np.save(out / NULL_NPY, model.null_point().detach().numpy().astype(np.float32))
     return cfg
 
 
@@ -85,16 +100,40 @@ def library_embeddings(out: Path, data: RetrievalData) -> None:
         segs.append(seg[0])
         anchors.append(frames[0, idx])
     seg16 = np.stack(segs).astype(np.float16)
-    hub = hub_bias(SpeechQueryEncoder(out / SPEECH_ONNX), data, seg16.astype(np.float32))
-    np.savez_compressed(out / LIBRARY_NPZ, segment=seg16, anchor=np.stack(anchors).astype(np.float16), hub=hub.astype(np.float16))
+    from gesticulate.retrieval.config import RetrievalConfig
+    from gesticulate.retrieval.inference import KeywordIndex
+
+    cfg = RetrievalConfig.load(out / "config.json")
+    keywords = KeywordIndex(data.type_keywords if cfg.model.n_keywords else [])
+    hub = hub_bias(SpeechQueryEncoder(out / SPEECH_ONNX), data, seg16.astype(np.float32), keywords)
+    null = np.load(out / NULL_NPY)
+    np.savez_compressed(out / LIBRARY_NPZ, segment=seg16, anchor=np.stack(anchors).astype(np.float16), hub=hub.astype(np.float16),
+                        null=null.astype(np.float16))
+    (out / NULL_NPY).unlink()
     from gesticulate.library import load_library
 
     lib = load_library()
     units = [lib.get(uid) for uid in data.unit_ids]
     if any(u.frames != len(m) for u, m in zip(units, data.motion, strict=True)):
         raise ValueError("the library changed since the retrieval data were built")
-    doc = [{"id": u.id, "type": u.type, "frames": u.frames, "fps": u.fps, "keywords": list(u.keywords)} for u in units]
-    (out / LIBRARY_JSON).write_text(json.dumps(doc) + "\n")
+    (out / LIBRARY_JSON).write_text(json.dumps(units_doc(units, data)) + "\n")
+
+
+def units_doc(units: list, data: RetrievalData) -> dict:
+    """Per unit its id, type, length, side and mirrored twin (the same gesture on the other hand); the types'
+    keywords in the order the speech encoder's keyword input takes them."""
+    key = {(u.origin, u.variant.removesuffix(", mirrored left-right")): u.id for u in units if not u.mirrored}
+    twin: dict[str, str] = {}
+    for u in units:
+        if u.mirrored:
+            orig = key.get((u.origin, u.variant.removesuffix(", mirrored left-right")))
+            if orig is not None:
+                twin[u.id], twin[orig] = orig, u.id
+    return {
+        "units": [{"id": u.id, "type": u.type, "frames": u.frames, "fps": u.fps, "side": u.side, "twin": twin.get(u.id)}
+                  for u in units],
+        "types": [{"name": t, "keywords": list(k)} for t, k in zip(data.types, data.type_keywords, strict=True)],
+    }
 
 
 def export(folder: Path, data: RetrievalData, out: Path = OUT_DIR) -> None:

@@ -2,24 +2,30 @@
 
 Each window of consecutive words is encoded like a training query (its audio features
 normalised over the window, the window's words as frame-aligned MiniLM word features, its
-text's pooled sentence embedding); the best unit by segment cosine is a candidate when it
-clears the threshold chosen on held-out data (scores are cosines less each unit's hubness
-correction, ``evaluate.hub_bias``). Candidates are taken greedily by score
-without overlap, and each is placed so that its one-third point lands on the matched word
-(the word carrying one of the unit's keywords, else the word whose frames best match the
-unit's frames there), i.e. the gesture starts before the word.
+text's pooled sentence embedding, which types' keywords it mentions). The learned score
+decides: the best unit by segment cosine (less its hubness correction) is a candidate only
+where it beats the model's no-gesture point by the margin chosen on held-out data.
+
+Placement follows the paper: the unit's one-third point lands on the matched word (the word
+carrying one of the unit's keywords, else the word whose frames best match the unit's frames
+there), so the gesture starts before the word. At most one unit plays at a time, with a
+minimum gap between units, best candidates first. Which hand plays is chosen here, not by the
+retriever: mirror images are one type, and a one-hand unit is swapped for its mirrored twin
+where a deictic word names the other side ("on the left") or, otherwise, so that consecutive
+one-hand gestures alternate hands.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from gesticulate.constants import FPS
+from gesticulate.library.texts import forms, words
 from gesticulate.paths import MODELS_DIR
 from gesticulate.text.encoder import TextEncoder
 from gesticulate.text.frames import frame_word_vectors
@@ -28,6 +34,8 @@ from gesticulate.transcript.words import Word, normalize_word
 DEFAULT_DIR = MODELS_DIR / "retrieval"
 WINDOW_WORDS = (3, 5, 7)
 TAIL_S = 0.3  # audio kept after the window's last word (training clips end in a short silence)
+MIN_GAP_S = 1.5  # between one unit's end and the next one's start
+SIDE_WORDS = {"left": "left", "right": "right"}
 
 
 @dataclass(frozen=True)
@@ -38,15 +46,37 @@ class Placement:
     end: float
     word: int  # index of the matched word in the transcript
     word_text: str
-    score: float
+    score: float  # the unit's score less the no-gesture score
 
 
-def _stem(w: str) -> str:
-    w = normalize_word(w)
-    for suf in ("ing", "ed", "es", "s"):
-        if len(w) > len(suf) + 2 and w.endswith(suf):
-            return w[: -len(suf)]
-    return w
+class KeywordIndex:
+    """Which types' keywords (words or phrases, with their regular inflections) a list of words mentions."""
+
+    def __init__(self, type_keywords: list[tuple[str, ...]]) -> None:
+        self.n = len(type_keywords)
+        self._phrases: list[tuple[int, list[frozenset[str]]]] = []
+        self._by_first: dict[str, list[tuple[int, list[frozenset[str]]]]] = {}  # any form of a phrase's first word
+        for t, kws in enumerate(type_keywords):
+            for k in kws:
+                toks = words(k)
+                if toks:
+                    phrase = (t, [forms(w) for w in toks])
+                    self._phrases.append(phrase)
+                    for f in phrase[1][0]:
+                        self._by_first.setdefault(f, []).append(phrase)
+
+    def hits(self, said: list[str]) -> NDArray[np.float32]:
+        ws = words(" ".join(said))
+        out = np.zeros(self.n, np.float32)
+        for i, w in enumerate(ws):
+            for t, phrase in self._by_first.get(w, ()):
+                if i + len(phrase) <= len(ws) and all(ws[i + j] in f for j, f in enumerate(phrase)):
+                    out[t] = 1.0
+        return out
+
+    def word_matches(self, word: str, t: int) -> bool:
+        w = words(word)
+        return bool(w) and any(len(p) == 1 and w[0] in p[0] for tt, p in self._phrases if tt == t)
 
 
 @dataclass
@@ -64,14 +94,17 @@ class SpeechQueryEncoder:
         opts = ort.SessionOptions()
         opts.intra_op_num_threads = self.threads
         self._sess = ort.InferenceSession(str(self.onnx_path), opts, providers=["CPUExecutionProvider"])
-        # An ablation without the audio (or sentence) branch exports without that input.
-        self._inputs = {i.name for i in self._sess.get_inputs()}
+        # An ablation without the audio (or sentence, or keyword) branch exports without that input.
+        self._inputs = {i.name for i in self._sess.get_inputs()}  # type: ignore[attr-defined]
 
-    def encode(self, audio: NDArray, text: NDArray, sentence: NDArray) -> tuple[NDArray, NDArray]:
-        """audio (T, 44) normalised, text (T, 384), sentence (384,) -> frames (T, F), segment (S,)."""
+    def encode(self, audio: NDArray, text: NDArray, sentence: NDArray,
+               keywords: NDArray | None = None) -> tuple[NDArray, NDArray]:
+        """audio (T, 44) normalised, text (T, 384), sentence (384,), keywords (K,) -> frames (T, F), segment (S,)."""
         feed = {"audio": audio[None].astype(np.float32), "text": text[None].astype(np.float32),
                 "sentence": sentence[None].astype(np.float32)}
-        frames, seg = self._sess.run(None, {k: v for k, v in feed.items() if k in self._inputs})
+        if keywords is not None:
+            feed["keywords"] = keywords[None].astype(np.float32)
+        frames, seg = self._sess.run(None, {k: v for k, v in feed.items() if k in self._inputs})  # type: ignore[attr-defined]
         return frames[0], seg[0]
 
 
@@ -79,16 +112,17 @@ class SpeechQueryEncoder:
 class Retriever:
     model_dir: Path = DEFAULT_DIR
     threads: int = 1
-    threshold: float | None = None  # defaults to the one saved beside the model
-    # Only units whose keywords are spoken in the window compete (the learned score ranks them).
-    # Measured: the learned model alone ranks the right type first for 12.6 % of held-out queries,
-    # keyword matching alone for 24.8 % (models/retrieval/README.md); gated, a placement needs both.
-    keyword_gate: bool = True
+    margin: float | None = None  # over the no-gesture score; defaults to the one saved beside the model
+    # Only units whose keywords are spoken in the window compete. Off: the learned score decides
+    # (models/retrieval/README.md has both rows).
+    keyword_gate: bool = False
+    min_gap: float = MIN_GAP_S
     encoder: TextEncoder | None = None  # the MiniLM encoder to share; default: load models/text
     speech: SpeechQueryEncoder = field(init=False, repr=False)
     segment: NDArray[np.float32] = field(init=False, repr=False)
     anchor: NDArray[np.float32] = field(init=False, repr=False)
     hub: NDArray[np.float32] = field(init=False, repr=False)
+    null: NDArray[np.float32] = field(init=False, repr=False)
     units: list[dict] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -99,27 +133,23 @@ class Retriever:
             self.segment = z["segment"].astype(np.float32)
             self.anchor = z["anchor"].astype(np.float32)
             self.hub = z["hub"].astype(np.float32)
-        self.units = json.loads((self.model_dir / "library_units.json").read_text())
-        if self.threshold is None:
-            doc = json.loads((self.model_dir / "threshold.json").read_text())
-            self.threshold = float(doc["threshold"])
+            self.null = z["null"].astype(np.float32)
+        doc = json.loads((self.model_dir / "library_units.json").read_text())
+        self.units = doc["units"]
+        self.types = doc["types"]
+        self.type_index = {t["name"]: i for i, t in enumerate(self.types)}
+        if self.margin is None:
+            self.margin = float(json.loads((self.model_dir / "threshold.json").read_text())["margin"])
         self.text = self.encoder if self.encoder is not None else default_encoder()
-        self._keywords = [{_stem(k) for k in u["keywords"]} for u in self.units]
-        self._by_phrase: dict[tuple[str, ...], list[int]] = {}
-        for i, u in enumerate(self.units):
-            for k in u["keywords"]:
-                self._by_phrase.setdefault(tuple(_stem(t) for t in k.split()), []).append(i)
+        self.keywords = KeywordIndex([tuple(t["keywords"]) for t in self.types])
+        self._unit_type = np.array([self.type_index[u["type"]] for u in self.units])
+        self._doc = {u["id"]: u for u in self.units}
 
-    def spoken_units(self, words: list[Word]) -> NDArray[np.bool_]:
-        """Units one of whose keywords (a word or a phrase, stemmed) is spoken in ``words``."""
-        stems = [_stem(w.text) for w in words]
-        grams = {tuple(stems[i : i + n]) for n in (1, 2, 3) for i in range(len(stems) - n + 1)}
-        mask = np.zeros(len(self.units), bool)
-        for g in grams & self._by_phrase.keys():
-            mask[self._by_phrase[g]] = True
-        return mask
+    def spoken_units(self, said: list[Word]) -> NDArray[np.bool_]:
+        """Units one of whose type's keywords (a word or a phrase, inflected) is spoken in ``said``."""
+        return self.keywords.hits([w.text for w in said])[self._unit_type] > 0
 
-    def query(self, words: list[Word], features: NDArray, t0: float, t1: float) -> tuple[NDArray, NDArray, int]:
+    def query(self, said: list[Word], features: NDArray, t0: float, t1: float) -> tuple[NDArray, NDArray, int]:
         """Encode the window [t0, t1) of the utterance's (frames, 44) raw features; returns frames, segment, first frame."""
         from gesticulate.audio.features import normalize
 
@@ -128,52 +158,61 @@ class Retriever:
         audio = features[f0:f1]
         if len(audio) < 8:
             audio = np.pad(audio, ((0, 8 - len(audio)), (0, 0)), mode="edge")
-        toks = [normalize_word(w.text) for w in words]
+        toks = [normalize_word(w.text) for w in said]
         sent, vecs = self.text.embed_with_words(toks)
-        local = [Word(t, w.start - f0 / FPS, w.end - f0 / FPS) for t, w in zip(toks, words, strict=True)]
+        local = [Word(t, w.start - f0 / FPS, w.end - f0 / FPS) for t, w in zip(toks, said, strict=True)]
         text = frame_word_vectors(local, vecs, len(audio), FPS)
-        frames, seg = self.speech.encode(normalize(audio), text, sent)
+        frames, seg = self.speech.encode(normalize(audio), text, sent, self.keywords.hits(toks))
         return frames, seg, f0
 
-    def retrieve(self, words: list[Word], audio: NDArray, sr: int = 16000) -> list[Placement]:
+    def scores(self, seg: NDArray) -> tuple[NDArray, float]:
+        """Per unit, the hubness-corrected cosine; and the no-gesture score."""
+        return self.segment @ seg - self.hub, float(self.null @ seg)
+
+    def retrieve(self, said: list[Word], audio: NDArray, sr: int = 16000) -> list[Placement]:
         from gesticulate.audio.features import audio_features
 
-        spoken = [w for w in words if normalize_word(w.text)]
+        spoken = [w for w in said if normalize_word(w.text)]
         if not spoken:
             return []
         feats = audio_features(np.asarray(audio, np.float32), sr)
         return self.retrieve_features(spoken, feats)
 
-    def retrieve_features(self, words: list[Word], feats: NDArray) -> list[Placement]:
+    def candidates(self, said: list[Word], feats: NDArray) -> list[Placement]:
         cands: list[Placement] = []
         for n in WINDOW_WORDS:
-            for s in range(0, max(1, len(words) - n + 1)):
-                win = words[s : s + n]
+            for s in range(0, max(1, len(said) - n + 1)):
+                win = said[s : s + n]
                 spoken = self.spoken_units(win) if self.keyword_gate else None
                 if spoken is not None and not spoken.any():
                     continue  # no unit could win this window: skip the encoders
                 frames, seg, f0 = self.query(win, feats, win[0].start, win[-1].end + TAIL_S)
-                scores = self.segment @ seg - self.hub  # hubness-corrected cosine, as evaluated
+                scores, null = self.scores(seg)
                 if spoken is not None:
                     scores = np.where(spoken, scores, -np.inf)
                 best = int(np.argmax(scores))
-                if scores[best] < self.threshold:
+                score = float(scores[best]) - null
+                if score < (self.margin or 0.0):
                     continue
                 k = self._matched_word(win, frames, f0, best)
                 u = self.units[best]
                 dur = u["frames"] / u["fps"]
-                w = words[s + k]
+                w = said[s + k]
                 start = max(0.0, w.start - dur / 3)
-                cands.append(Placement(u["id"], u["type"], start, start + dur, s + k, w.text, float(scores[best])))
+                cands.append(Placement(u["id"], u["type"], start, start + dur, s + k, w.text, score))
+        return cands
+
+    def retrieve_features(self, said: list[Word], feats: NDArray) -> list[Placement]:
         chosen: list[Placement] = []
-        for c in sorted(cands, key=lambda p: -p.score):
-            if all(c.end <= o.start or c.start >= o.end for o in chosen):
+        for c in sorted(self.candidates(said, feats), key=lambda p: -p.score):
+            if all(c.end + self.min_gap <= o.start or c.start >= o.end + self.min_gap for o in chosen):
                 chosen.append(c)
-        return sorted(chosen, key=lambda p: p.start)
+        return choose_hands(sorted(chosen, key=lambda p: p.start), said, self._doc)
 
     def _matched_word(self, win: list[Word], frames: NDArray, f0: int, unit: int) -> int:
+        t = int(self._unit_type[unit])
         for i, w in enumerate(win):
-            if _stem(w.text) in self._keywords[unit]:
+            if self.keywords.word_matches(w.text, t):
                 return i
         anchor = self.anchor[unit].mean(0)
         best, best_score = 0, -np.inf
@@ -186,3 +225,24 @@ class Retriever:
             if score > best_score:
                 best, best_score = i, score
         return best
+
+
+def choose_hands(placed: list[Placement], said: list[Word], units: dict[str, dict]) -> list[Placement]:
+    """A one-hand unit plays on the side a nearby deictic word names, else on the other hand from the previous
+    one-hand gesture; its mirrored twin (``units[id]["twin"]``) is the same gesture on the other hand."""
+    out, last = [], None
+    for p in placed:
+        u = units[p.unit]
+        twin, side = u.get("twin"), u.get("side")
+        if twin is None or side not in ("left", "right"):
+            out.append(p)
+            continue
+        near = [normalize_word(w.text) for w in said[max(0, p.word - 2) : p.word + 3]]
+        named = next((SIDE_WORDS[w] for w in near if w in SIDE_WORDS), None)
+        want = named or ("left" if last == "right" else "right" if last == "left" else side)
+        if want != side:
+            p = replace(p, unit=twin)
+            side = want
+        out.append(p)
+        last = side
+    return out

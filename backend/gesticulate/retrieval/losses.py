@@ -36,10 +36,17 @@ def segment_infonce(logits: Tensor, targets: Tensor | None = None) -> Tensor:
     return 0.5 * (F.cross_entropy(logits, targets) + F.cross_entropy(logits.T, targets.T))
 
 
-def bank_infonce(speech: Tensor, bank: Tensor, units: Tensor, bank_types: Tensor, tau: float, type_positive: float) -> Tensor:
+def bank_infonce(speech: Tensor, bank: Tensor, units: Tensor, bank_types: Tensor, tau: float, type_positive: float,
+                 null: Tensor | None = None) -> Tensor:
     """Speech segments against the momentum encoder's embeddings of every library unit (a MoCo/ALBEF-style bank):
-    the batch alone holds about 20 of the 86 types, the bank all of them. Soft targets as ``segment_targets``."""
-    lg = speech @ bank.T / tau  # (B, units)
+    the batch alone holds a few of the types, the bank all of them. Soft targets as ``segment_targets``.
+    With ``null`` (the no-gesture point) as one more row, a unit index of -1 targets it (neutral speech), and
+    every gesture clip has it as a negative."""
+    if null is not None:
+        bank = torch.cat([bank, null[None]])
+        bank_types = torch.cat([bank_types, bank_types.new_full((1,), -1)])
+        units = torch.where(units < 0, len(bank) - 1, units)
+    lg = speech @ bank.T / tau  # (B, units [+ 1])
     eye = F.one_hot(units, len(bank)).float()
     same = (bank_types[units][:, None] == bank_types[None, :]).float() - eye
     t = eye + max(type_positive, 0.0) * same

@@ -3,7 +3,10 @@
 Speech tower: frame-aligned MiniLM word features (text, low level) and a learned
 convolutional front over log-mel + prosody (audio, low level) fuse into per-frame
 embeddings; a small transformer with a CLS token over the fused frames (high level) joins
-the pooled MiniLM sentence embedding (the CLIP-role branch) in the segment embedding.
+the pooled MiniLM sentence embedding (the CLIP-role branch) in the segment embedding, with
+a word head (which word of the window carries a gesture's meaning: an MLP per word, max over
+the window) and, where configured, which types' keywords the window mentions. A learned
+``null`` point in the segment space stands for "no gesture" (neutral speech is trained onto it).
 Motion tower: a TM2T-style 1D conv stack gives per-frame embeddings; strided convs and a
 transformer layer with CLS give the segment embedding. All outputs are L2-normalised.
 """
@@ -106,6 +109,8 @@ class TimeFeatures(nn.Module):
     alone see that only near the edges. Computed from the data so that ONNX keeps the length dynamic.
     """
 
+    omega: Tensor
+
     def __init__(self, periods: tuple[float, ...], width: int) -> None:
         super().__init__()
         self.register_buffer("omega", 2 * math.pi / torch.tensor(periods, dtype=torch.float32))
@@ -144,7 +149,13 @@ class SpeechEncoder(nn.Module):
         # Segment level: a sum of linear heads. The text heads stay linear on MiniLM's own spaces because about
         # three training sentences per type are far too few to learn a non-linear text map that carries over to
         # new sentences (an MLP there mapped every unseen sentence to one spot).
-        self.words = nn.Linear(cfg.text_dim, cfg.seg_dim)  # max over frames: which words were said, wherever
+        # Max over frames: which words were said, wherever. An MLP per word: with >= 30 sentences per type it
+        # carries over to new sentences (a probe: 54 % against 50 % for a linear head on held-out sentences).
+        self.words = (nn.Sequential(nn.Linear(cfg.text_dim, cfg.word_hidden), nn.GELU(), nn.Dropout(0.3),
+                                    nn.Linear(cfg.word_hidden, cfg.seg_dim)) if cfg.word_hidden else
+                      nn.Linear(cfg.text_dim, cfg.seg_dim))
+        if cfg.n_keywords:  # which types' keywords the window mentions (0/1 each)
+            self.keywords = nn.Linear(cfg.n_keywords, cfg.seg_dim)
         if cfg.use_audio:  # audio high level: a transformer with CLS over the audio front (Wav2Vec2's role)
             self.down = nn.Conv1d(w, w, 4, stride=2, padding=1)
             self.high = ClsTransformer(w, cfg.heads, cfg.speech_layers, cfg.max_frames)
@@ -154,8 +165,10 @@ class SpeechEncoder(nn.Module):
         if cfg.use_length:
             self.length = nn.Linear(1, cfg.seg_dim)
 
-    def forward(self, audio: Tensor, text: Tensor, sentence: Tensor, pad: Tensor | None = None) -> tuple[Tensor, Tensor]:
-        """audio (B, T, 44), text (B, T, 384), sentence (B, 384) -> frames (B, T, frame_dim), segment (B, seg_dim)."""
+    def forward(self, audio: Tensor, text: Tensor, sentence: Tensor, pad: Tensor | None = None,
+                keywords: Tensor | None = None) -> tuple[Tensor, Tensor]:
+        """audio (B, T, 44), text (B, T, 384), sentence (B, 384), keywords (B, K) -> frames (B, T, frame_dim),
+        segment (B, seg_dim)."""
         parts = [self.text_in(text).transpose(1, 2)]
         au = None
         if self.cfg.use_audio:
@@ -177,6 +190,8 @@ class SpeechEncoder(nn.Module):
             seg = seg + self.sentence(sentence)
         if self.cfg.use_length:
             seg = seg + self.length(log_length(text, pad))
+        if self.cfg.n_keywords and keywords is not None:
+            seg = seg + self.keywords(keywords)
         return frames, F.normalize(seg, dim=-1)
 
 
@@ -219,3 +234,7 @@ class RetrievalModel(nn.Module):
         super().__init__()
         self.speech = SpeechEncoder(cfg)
         self.motion = MotionEncoder(cfg)
+        self.null = nn.Parameter(torch.randn(cfg.seg_dim) * 0.1)  # "no gesture", normalised where used
+
+    def null_point(self) -> Tensor:
+        return F.normalize(self.null, dim=-1)

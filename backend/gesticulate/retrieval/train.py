@@ -1,4 +1,10 @@
-"""Training of the retrieval encoders (torch), bounded by steps and wall-clock minutes."""
+"""Training of the retrieval encoders (torch), bounded by steps and wall-clock minutes.
+
+Each step: a batch of gesture clips, each paired with a unit of its type (eqs. 2-8 and the unit
+bank with the no-gesture point as a negative), and a batch of neutral clips trained onto the
+no-gesture point against the bank. A checkpoint is written every few minutes and a run resumes
+from it (``resume``), so a training interrupted on the shared CPU loses little.
+"""
 
 from __future__ import annotations
 
@@ -11,14 +17,17 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from gesticulate.retrieval.batches import Batch, MotionStats, make_batch, unique_unit_batches
+from gesticulate.retrieval.batches import Batch, MotionStats, make_batch, type_batches
 from gesticulate.retrieval.config import RetrievalConfig
-from gesticulate.retrieval.data import RetrievalData
+from gesticulate.retrieval.data import NULL, RetrievalData
+from gesticulate.retrieval.inference import KeywordIndex
 from gesticulate.retrieval.losses import bank_infonce, ema_update, total_loss
 from gesticulate.retrieval.model import RetrievalModel
 
 CHECKPOINT = "checkpoint.pt"
+STATE = "state.pt"  # optimiser, teacher and step, for resuming
 CONFIG = "config.json"
+SAVE_EVERY_S = 180.0
 
 
 @dataclass
@@ -31,59 +40,84 @@ class TrainResult:
 
 def _tensors(b: Batch) -> tuple[torch.Tensor, ...]:
     return (torch.from_numpy(b.audio), torch.from_numpy(b.text), torch.from_numpy(b.sentence),
-            torch.from_numpy(b.motion), torch.from_numpy(b.valid))
+            torch.from_numpy(b.motion), torch.from_numpy(b.valid), torch.from_numpy(b.keywords))
 
 
 def _encode(model: RetrievalModel, audio: torch.Tensor, text: torch.Tensor, sentence: torch.Tensor, motion: torch.Tensor,
-            valid: torch.Tensor) -> tuple[torch.Tensor, ...]:
+            valid: torch.Tensor, keywords: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
     pad = ~valid
-    s_frames, s_seg = model.speech(audio, text, sentence, pad)
+    s_frames, s_seg = model.speech(audio, text, sentence, pad, keywords)
     m_frames, m_seg = model.motion(motion, pad)
     return s_frames, s_seg, m_frames, m_seg
 
 
-def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int = 50) -> TrainResult:
+def keyword_index(cfg: RetrievalConfig, data: RetrievalData) -> KeywordIndex:
+    return KeywordIndex(data.type_keywords if cfg.model.n_keywords else [])
+
+
+def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int = 50, resume: bool = False) -> TrainResult:
     tc = cfg.train
     torch.manual_seed(tc.seed)
     torch.set_num_threads(tc.threads)
     rng = np.random.default_rng(tc.seed)
     out.mkdir(parents=True, exist_ok=True)
     cfg.save(out / CONFIG)
-    train_items = [i for i, it in enumerate(data.items) if it.split == "train"]
+    train_items = [i for i, it in enumerate(data.items) if it.split == "train" and it.type != NULL]
+    neutral_items = [i for i, it in enumerate(data.items) if it.split == "train" and it.type == NULL]
     stats = MotionStats.of(data.motion, cfg.model.motion_pca)
+    keywords = keyword_index(cfg, data)
+    motions = [stats.apply(m) for m in data.motion]
     model = RetrievalModel(cfg.model)
     teacher = copy.deepcopy(model).requires_grad_(False) if cfg.loss.distill else None
+    opt = torch.optim.AdamW(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
+    step, spent = 0, 0.0
+    if resume and (out / STATE).is_file():
+        st = torch.load(out / STATE, weights_only=False)
+        model.load_state_dict(st["model"])
+        opt.load_state_dict(st["opt"])
+        if teacher is not None and st.get("teacher") is not None:
+            teacher.load_state_dict(st["teacher"])
+        step, spent = int(st["step"]), float(st["seconds"])
+        rng = np.random.default_rng(tc.seed + step)
     bank_types = torch.from_numpy(data.type_of)
     bank = _motion_bank(teacher if teacher is not None else model, data, stats) if cfg.loss.bank > 0 else None
-    opt = torch.optim.AdamW(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
-    deadline = time.time() + 60 * tc.minutes
-    t0 = time.time()
-    step, loss_avg = 0, float("nan")
-    log = (out / "train.log").open("w")
-    while step < tc.max_steps and time.time() < deadline:
-        for items in unique_unit_batches(data, train_items, tc.batch, rng):
-            if step >= tc.max_steps or time.time() >= deadline:
+    budget = 60 * tc.minutes
+    t0 = time.time() - spent
+    last_save = time.time()
+    loss_avg = float("nan")
+    log = (out / "train.log").open("a" if resume else "w")
+    while step < tc.max_steps and time.time() - t0 < budget:
+        for items in type_batches(data, train_items, tc.batch, rng):
+            if step >= tc.max_steps or time.time() - t0 >= budget:
                 break
             # Cosine decay over the step budget, after a short warm-up.
-            frac = max(step / tc.max_steps, (time.time() - t0) / (60 * tc.minutes))
+            frac = max(step / tc.max_steps, (time.time() - t0) / budget)
             lr = tc.lr * min(1.0, (step + 1) / 100) * 0.5 * (1 + np.cos(np.pi * min(frac, 1.0)))
             for g in opt.param_groups:
                 g["lr"] = lr
-            b = make_batch(data, items, stats, rng, tc.augment, tc.crop)
+            b = make_batch(data, items, stats, keywords, rng, tc.augment, tc.crop, motions)
             x = _tensors(b)
             model.train()
-            enc = _encode(model, *x)
+            enc = _encode(model, x[0], x[1], x[2], x[3], x[4], x[5])
             tenc = None
             if teacher is not None:
                 with torch.no_grad():
-                    tenc = _encode(teacher, *x)
+                    tenc = _encode(teacher, x[0], x[1], x[2], x[3], x[4], x[5])
             units = torch.from_numpy(b.units)
-            parts = total_loss(cfg.loss, *enc, x[4], tenc, torch.from_numpy(b.types))
-            loss, l_bank = parts.total, None
+            parts = total_loss(cfg.loss, enc[0], enc[1], enc[2], enc[3], x[4], tenc, torch.from_numpy(b.types))
+            loss, l_bank, l_null = parts.total, None, None
+            null = model.null_point()
             if bank is not None:
                 bank[units] = (tenc if tenc is not None else enc)[3].detach()
-                l_bank = bank_infonce(enc[1], bank, units, bank_types, cfg.loss.tau, cfg.loss.type_positive)
+                l_bank = bank_infonce(enc[1], bank, units, bank_types, cfg.loss.tau, cfg.loss.type_positive, null)
                 loss = loss + cfg.loss.bank * l_bank
+                if neutral_items and cfg.loss.neutral > 0:
+                    pick = rng.choice(neutral_items, size=min(tc.neutral_batch, len(neutral_items)), replace=False).tolist()
+                    nb = _tensors(make_batch(data, pick, stats, keywords, rng, tc.augment, tc.crop, motions))
+                    _, n_seg = model.speech(nb[0], nb[1], nb[2], ~nb[4], nb[5])
+                    none = torch.full((len(pick),), -1, dtype=torch.long)
+                    l_null = bank_infonce(n_seg, bank, none, bank_types, cfg.loss.tau, cfg.loss.type_positive, null)
+                    loss = loss + cfg.loss.neutral * l_null
             opt.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
@@ -96,18 +130,28 @@ def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int =
             if step % log_every == 0:
                 rec = {"step": step, "s": round(time.time() - t0, 1), "loss": round(loss_avg, 4), "lr": round(lr, 6)}
                 rec |= {k: round(float(getattr(parts, k).detach()), 4) for k in ("seg", "frame", "kl_seg", "kl_frame")}
-                if l_bank is not None:
-                    rec["bank"] = round(float(l_bank.detach()), 4)
+                for name, val in (("bank", l_bank), ("null", l_null)):
+                    if val is not None:
+                        rec[name] = round(float(val.detach()), 4)
                 log.write(json.dumps(rec) + "\n")
                 log.flush()
+            if time.time() - last_save > SAVE_EVERY_S:
+                _save(out, model, teacher, opt, stats, step, time.time() - t0)
+                last_save = time.time()
     seconds = time.time() - t0
-    # The teacher is the smoother model (ALBEF keeps the student; on this small set the EMA evaluates
-    # no worse), but the student is what the losses trained directly: keep the student.
-    torch.save({"model": model.state_dict(), "motion_mean": stats.mean, "motion_std": stats.std, "motion_basis": stats.basis,
-                "steps": step, "seconds": seconds}, out / CHECKPOINT)
+    # The student is what the losses trained directly: keep the student (the teacher only distils).
+    _save(out, model, teacher, opt, stats, step, seconds)
     (out / "result.json").write_text(json.dumps({"steps": step, "seconds": round(seconds, 1), "final_loss": loss_avg}) + "\n")
     log.close()
     return TrainResult(step, seconds, loss_avg, out)
+
+
+def _save(out: Path, model: RetrievalModel, teacher: RetrievalModel | None, opt: torch.optim.Optimizer, stats: MotionStats,
+          step: int, seconds: float) -> None:
+    torch.save({"model": model.state_dict(), "motion_mean": stats.mean, "motion_std": stats.std, "motion_basis": stats.basis,
+                "steps": step, "seconds": seconds}, out / CHECKPOINT)
+    torch.save({"model": model.state_dict(), "opt": opt.state_dict(),
+                "teacher": None if teacher is None else teacher.state_dict(), "step": step, "seconds": seconds}, out / STATE)
 
 
 @torch.no_grad()
