@@ -54,11 +54,14 @@ def page_constants() -> tuple[float, float]:
 def simulate_playback(arrivals: list[tuple[float, int]], total: int, low: float, resume: float) -> dict[str, Any]:
     """Play from the first piece's arrival at real time, waiting as the page's gate does.
 
-    ``arrivals``: (seconds since the first piece, frames arrived by then), in order. Returns the
-    number of waits, the seconds waited, and when playback ended (seconds after the first piece).
+    ``arrivals``: (seconds since the first piece, frames arrived by then), in order. Returns when the
+    speech started, the waits after that (stalls), the seconds waited, and when playback ended
+    (seconds after the first piece).
     """
     dt = 0.01
-    t_wall, t_play, waiting, stalls, waited = 0.0, 0.0, False, 0, 0.0
+    # As the page: the first pose at once, the speech once ``resume`` of motion is in (not a stall).
+    t_wall, t_play, waiting, stalls, waited = 0.0, 0.0, True, 0, 0.0
+    started: float | None = None
     k = 0
     duration = total / FPS
     while t_play < duration - 1e-9:
@@ -72,13 +75,15 @@ def simulate_playback(arrivals: list[tuple[float, int]], total: int, low: float,
             stalls += 1
         waiting = must_wait
         if waiting:
-            waited += dt
+            waited += dt if started is not None else 0.0
         else:
+            started = t_wall if started is None else started
             t_play += dt
         t_wall += dt
         if t_wall > 10 * duration + 600:
             break
-    return {"stalls": stalls, "waited_s": round(waited, 2), "played_until_s": round(t_wall, 2)}
+    return {"speech_starts_s": round(started or 0.0, 2), "stalls": stalls, "waited_s": round(waited, 2),
+            "played_until_s": round(t_wall, 2)}
 
 
 def _free_port() -> int:

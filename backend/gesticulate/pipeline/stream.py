@@ -247,6 +247,9 @@ class _Stream:
         self.drawn = np.zeros((self.n_frames + w, gen.feature_dim), np.float32)
         self.joined = np.zeros_like(self.drawn)
         self.final = np.zeros((self.n_frames, gen.feature_dim), np.float32)
+        joints = canonical_skeleton().num_joints
+        self.root = np.zeros((self.n_frames, 3))  # the published motion
+        self.rotations = np.zeros((self.n_frames, joints, 4))
         # What generation holds: the units' cores, of them the channels generate_around holds (the upper body).
         self.channels = upper_body_channels(canonical_skeleton())
         self.known = np.zeros_like(self.drawn)
@@ -325,26 +328,32 @@ class _Stream:
     def join(self, cond: Conditions) -> None:
         """Join each seam whose redraw window lies in drawn motion (eq. 25, then eq. 26), in time order.
 
-        A unit's two seams are joined one at a time: the frames up to where it fades out can be
-        published before the motion after it is drawn (units last up to 20 s).
+        A unit's two seams are joined one at a time, so the frames up to where it fades out can be
+        published before the motion after it is drawn (units last up to 20 s); the seams ready
+        together are redrawn in one batch.
         """
         drawn = min(self.generated, self.n_frames)
+        sides: list[Clip] = []
         while self.seamed < len(self.clips):
             # As generate_around hands them to the seams: the channels not held taken from the drawn motion.
             clip = adopt_generated([self.clips[self.seamed]], self.drawn[: self.n_frames], self.channels)[0]
             side = replace(clip, fade_out=0) if not self.opened else replace(clip, fade_in=0)
             if self._seam_reach(side) > drawn:
-                return
-            faded = crossfade_seams(self.joined[: self.n_frames], [side])
-            if self.synth.seams.resample:
-                faded = resample_seams(self.synth.generator, cond, faded, [side], self.seed, self.synth.seams.resample_steps,
-                                       self.seam_rng)
-            a, b = _seam_span(side, self.n_frames)
-            self.joined[a:b] = faded[a:b]
+                break
+            sides.append(side)
             if self.opened:
                 self.clips[self.seamed] = clip
                 self.seamed += 1
             self.opened = not self.opened
+        if not sides:
+            return
+        faded = crossfade_seams(self.joined[: self.n_frames], sides)
+        if self.synth.seams.resample:
+            faded = resample_seams(self.synth.generator, cond, faded, sides, self.seed, self.synth.seams.resample_steps,
+                                   self.seam_rng)
+        for side in sides:
+            a, b = _seam_span(side, self.n_frames)
+            self.joined[a:b] = faded[a:b]
 
     def _seam_reach(self, side: Clip) -> int:
         """The frame (exclusive) up to which joining the seams of ``side`` reads the motion."""
@@ -377,8 +386,7 @@ class _Stream:
         fixed = held_mask(self.clips, n)[lo:hi]
         settled = settle_pauses(self.joined[lo:hi], speaking, fixed, FPS)
         self.final[a:stop] = settled[a - lo : stop - lo]
-        motion = self.decode(stop)
-        piece = Motion(motion.skeleton, motion.fps, motion.root_positions[a:stop], motion.rotations[a:stop], {})
+        piece = self.decode(a, stop)
         self.publish(Piece(self.pieces, a, n, piece, list(self.spoken), [c.placement for c in self.clips]))
         if self.first_piece_s is None:
             self.first_piece_s = time.perf_counter() - self.t0
@@ -386,11 +394,23 @@ class _Stream:
         self.published = stop
         _report(self.progress, "generate", stop / n)
 
-    def decode(self, stop: int, meta: dict[str, Any] | None = None) -> Motion:
-        """The motion of the final frames before ``stop`` (the ground path integrated from the take's start)."""
-        pose = self.request.seed_pose
-        start_xz = None if pose is None else resample(pose, FPS).root_positions[-1, [0, 2]]
-        return self.synth.generator.decode_motion(self.final[:stop], start_xz, meta)
+    def decode(self, a: int, stop: int) -> Motion:
+        """The motion of final frames ``a .. stop``, its ground path going on from frame ``a - 1``'s; kept for the take."""
+        if a == 0:
+            pose = self.request.seed_pose
+            start_xz = None if pose is None else resample(pose, FPS).root_positions[-1, [0, 2]]
+            part = self.synth.generator.decode_motion(self.final[:stop], start_xz)
+        else:
+            # Decoded from the frame before: the path starts there (frame 0's step is not integrated).
+            part = self.synth.generator.decode_motion(self.final[a - 1 : stop], self.root[a - 1, [0, 2]])
+            part = Motion(part.skeleton, part.fps, part.root_positions[1:], part.rotations[1:], {})
+        self.root[a:stop] = part.root_positions
+        self.rotations[a:stop] = part.rotations
+        return part
+
+    def motion(self, meta: dict[str, Any]) -> Motion:
+        """The finished take: the pieces laid end to end."""
+        return Motion(canonical_skeleton(), FPS, self.root.copy(), self.rotations.copy(), meta)
 
     def advance(self, final: bool = False) -> None:
         """Everything the words and features known now allow: units, windows, seams, published frames."""
@@ -473,7 +493,7 @@ def synthesize_streamed(
         "audio_seconds": round(audio.duration, 3), "streamed": True,
         **(first_heard.metadata() if first_heard is not None else {}),
     }
-    motion = run.decode(n_frames, meta)
+    motion = run.motion(meta)
     timings |= {stage: round(run.spent.get(stage, 0.0), 4) for stage in ("retrieve", "generate", "blend")}
     timings["transcribe"] = round(sum(heard_s), 4)
     timings["first_piece"] = round(run.first_piece_s or 0.0, 4)
