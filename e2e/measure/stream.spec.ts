@@ -16,6 +16,7 @@ interface StreamStats {
   createdAt: number;
   firstPieceAt: number | null;
   firstFrameAt: number | null;
+  playingAt: number | null;
   doneAt: number | null;
   pieces: number;
   stalls: number;
@@ -41,7 +42,8 @@ test("streamed upload: first gesture on screen, stalls, total", async ({ page })
   if (!s || s.firstFrameAt === null || s.firstPieceAt === null || s.doneAt === null) throw new Error("no streamed take");
   const results = {
     wav: basename(wav), durationS: duration,
-    firstGestureAfterUploadS: (s.firstFrameAt - s.createdAt) / 1000, firstPieceAfterUploadS: (s.firstPieceAt - s.createdAt) / 1000,
+    firstGestureAfterUploadS: (s.firstFrameAt - s.createdAt) / 1000,
+    speechPlayingAfterUploadS: s.playingAt === null ? null : (s.playingAt - s.createdAt) / 1000, firstPieceAfterUploadS: (s.firstPieceAt - s.createdAt) / 1000,
     takeFinishedAfterUploadS: (s.doneAt - s.createdAt) / 1000, pieces: s.pieces, stalls: s.stalls, seekWaits: s.seekWaits,
     loadAverageBefore: loadBefore, loadAverageAfter: loadavg(),
   };

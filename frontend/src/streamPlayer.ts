@@ -9,7 +9,8 @@
  * made. A gate with hysteresis pauses the audio when the playhead comes within `LOW_WATER_S`
  * of the last frame that arrived (also after a seek past it) and plays it again once
  * `RESUME_S` are there, with a visible "waiting" note meanwhile: playback never runs ahead of
- * the motion. The finished take is then loaded as today (`SpeakPanel.show`), where it was.
+ * the motion. It also starts so: the first pose as soon as the first piece is in, the speech
+ * once `RESUME_S` of motion are. The finished take is then loaded as today (`SpeakPanel.show`), where it was.
  */
 import { ApiError, errorMessage } from "./api";
 import { parseMotion, type Motion, type Segment, type Word } from "./motionJson";
@@ -127,6 +128,8 @@ export interface StreamStats {
   firstPieceAt: number | null;
   startedAt: number | null;
   firstFrameAt: number | null;
+  /** When the speech started playing (once `RESUME_S` of motion had arrived). */
+  playingAt: number | null;
   doneAt: number | null;
   pieces: number;
   /** Times playback waited for motion while playing (not counting waits after a seek). */
@@ -159,7 +162,7 @@ export class TakeStream {
     setAudio: (blob: Blob) => Promise<void>,
   ) {
     this.stats = {
-      takeId: take.id, createdAt: performance.now(), firstPieceAt: null, startedAt: null, firstFrameAt: null, doneAt: null,
+      takeId: take.id, createdAt: performance.now(), firstPieceAt: null, startedAt: null, firstFrameAt: null, playingAt: null, doneAt: null,
       pieces: 0, stalls: 0, seekWaits: 0,
     };
     window.__gesticulateStream = this.stats;
@@ -237,10 +240,20 @@ export class TakeStream {
     if (this.stats.firstPieceAt !== null) return;
     this.stats.firstPieceAt = performance.now();
     if (!(await this.audioReady)) return; // no audio: the finished take is shown as before
-    this.viewer.load(this.motion, takePlaying(this.take.id), this.take.filename, { audio: this.audio });
+    // The first pose at once; the speech once RESUME_S of motion is there (the gate starts it).
+    const ready = !mustWait(0, this.motion.arrived, this.motion.total, this.motion.fps, true);
+    this.viewer.load(this.motion, takePlaying(this.take.id), this.take.filename, { audio: this.audio, autoplay: ready });
+    this.waiting = this.held = !ready;
     this.stats.startedAt = performance.now();
+    if (ready) this.stats.playingAt = this.stats.startedAt;
+    else this.showWait(0, this.motion);
     this.lastTime = 0;
     this.raf = requestAnimationFrame(() => this.gate());
+  }
+
+  private showWait(t: number, m: GrowingMotion): void {
+    this.note.textContent = `Waiting for the motion at ${t.toFixed(1)} s (made up to ${(m.arrived / m.fps).toFixed(1)} s)…`;
+    this.note.hidden = false;
   }
 
   /** Once per animation frame: hold the audio while the motion at its time has not arrived. */
@@ -261,11 +274,11 @@ export class TakeStream {
       } else if (seeked) {
         this.stats.seekWaits++;
       }
-      this.note.textContent = `Waiting for the motion at ${t.toFixed(1)} s (made up to ${(m.arrived / m.fps).toFixed(1)} s)…`;
-      this.note.hidden = false;
+      this.showWait(t, m);
     } else if (!wait && this.waiting) {
       this.note.hidden = true;
       if (this.held) this.audio.play().catch(() => undefined);
+      this.stats.playingAt ??= performance.now();
       this.held = false;
     }
     this.waiting = wait;
