@@ -190,6 +190,16 @@ def _cmd_eval_retrieval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_eval_semantic(args: argparse.Namespace) -> int:
+    from gesticulate.retrieval.cli_commands import eval_semantic
+
+    report = eval_semantic(Path(args.data_root), words_from=args.words)
+    print(json.dumps({k: v for k, v in report.items() if k not in ("placed", "labelled")}, indent=1))
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
+    return 0
+
+
 def _asr(args: argparse.Namespace) -> AsrConfig:
     from gesticulate.transcript.engines import AsrConfig
 
@@ -334,6 +344,12 @@ def _add_eval(sub: Subparsers) -> None:
     evr.add_argument("--json", help="also write the figures to this JSON file")
     evr.add_argument("--asr", type=int, default=0, help="first transcribe this many held-out queries with pocketsphinx")
     evr.set_defaults(func=_cmd_eval_retrieval)
+    evm = eval_cmd.add_parser("semantic", help="the BEAT2 take: labelled words against the retriever's placements")
+    evm.add_argument("--data-root", default=str(default_data_root()))
+    evm.add_argument("--words", choices=("recognised", "aligned"), default="recognised",
+                     help="the recogniser's words (default) or the take's TextGrid alignment")
+    evm.add_argument("--json", help="also write the figures (and every placement) to this JSON file")
+    evm.set_defaults(func=_cmd_eval_semantic)
     evs = eval_cmd.add_parser("synthesis", help="are retrieved gestures placed on their words? (novel sentences, unseen voice)")
     evs.add_argument("--json", help="also write the figures to this JSON file")
     evs.add_argument("--threads", type=int, default=2)
