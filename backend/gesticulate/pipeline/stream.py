@@ -17,10 +17,11 @@ Where a streamed take may differ from the batch one (README, "Streamed takes"):
   them only), the automatic gamma (from the words known when the first window is drawn), and
   a unit whose word comes too late to start before frames already drawn (it is left out);
 - the speech features' normalisation uses the 30 s pieces analysed so far (one piece: the same);
-- the seam regions of eq. 26 are redrawn with their own random numbers, one unit at a time (the
+- the seam regions of eq. 26 are redrawn with their own random numbers, as they become ready (the
   batch run redraws them all in one batch after generation), so those frames differ, the settled
   motion within a second of them, and the ground path after them by a constant offset;
-- recognition: the first speech chunk is cut short (the first gesture waits for it).
+- recognition: each chunk is recognised with the words before it as context (a first chunk over
+  ``LEAD_S * LEAD_SLACK`` is cut: the first gesture waits for it).
 With a transcript all words are known at once and only the seam regions differ (tested).
 """
 
@@ -69,9 +70,12 @@ from gesticulate.transcript.words import Word, normalize_word
 Array = NDArray[np.float32]
 T = TypeVar("T")
 
-# The first speech chunk is cut to about this long: the first window waits for its words, and it
-# needs words a window (3.7 s), the look-ahead and a retrieval window's words beyond its start.
-LEAD_S = 10.0
+# A first speech chunk longer than this is cut to about this long: the first window waits for its
+# words, and needs words a window (3.7 s), the look-ahead and a retrieval window's words beyond its
+# start. Whisper reads a 30 s window whatever the chunk's length (measured: 1.9 s for the first
+# 5.6 s of the BEAT2 take, then 1.6 s for the next 7.9 s), so a short first chunk only adds a call:
+# the batch plan's chunks (up to 15 s, joined at pauses) are kept.
+LEAD_S = 15.0
 LEAD_SLACK = 1.25  # a first chunk up to this many times LEAD_S is left whole
 # Recognised speech needed after a window before it is drawn: a unit found on a later word starts
 # a third of its length before it; units up to 3x this long start where the batch run puts them.
