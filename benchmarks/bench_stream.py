@@ -26,6 +26,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -165,10 +166,12 @@ def stream_once(synth: Synthesizer, audio: DecodedAudio, request: SynthesisReque
     return arrivals[0], time.perf_counter() - t0
 
 
-def in_process(wav: bytes, seed: int, repeats: int) -> dict[str, Any]:
-    synth = Synthesizer.load()
+def in_process(wav: bytes, seed: int, repeats: int, threads: int) -> dict[str, Any]:
+    synth = Synthesizer.load(threads=threads)
     audio = decode_audio(wav)
     request = SynthesisRequest(seed=seed)
+    # A first short take pays the lazy first uses (as the server's warm-up does), measured apart.
+    synth.synthesize(replace(audio, samples=audio.samples[: 3 * audio.sample_rate]), request)
     runs: list[dict[str, Any]] = []
     for i in range(repeats):
         order = ("batch", "stream") if i % 2 == 0 else ("stream", "batch")
@@ -183,7 +186,7 @@ def in_process(wav: bytes, seed: int, repeats: int) -> dict[str, Any]:
                 row = {"kind": kind, "first_piece_s": round(first, 2), "total_s": round(total, 2)}
             runs.append({**row, "load_before": before, "load_after": load()})
             print(json.dumps(runs[-1]), flush=True)
-    return {"audio_s": round(audio.duration, 2), "runs": runs}
+    return {"audio_s": round(audio.duration, 2), "threads": threads, "runs": runs}
 
 
 def main() -> int:
@@ -192,6 +195,8 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeats", type=int, default=2, help="batch/stream pairs in process")
     ap.add_argument("--skip-server", action="store_true")
+    # The server's default: the CPUs shared by its two worker processes.
+    ap.add_argument("--threads", type=int, default=max(1, (os.cpu_count() or 2) // 2), help="in-process threads")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     path = args.wav or beat2_take(default_data_root(), ".wav")
@@ -200,7 +205,7 @@ def main() -> int:
     if not args.skip_server:
         figures["end_to_end"] = end_to_end(wav, args.seed)
         print(json.dumps(figures["end_to_end"], indent=1), flush=True)
-    figures["in_process"] = in_process(wav, args.seed, args.repeats)
+    figures["in_process"] = in_process(wav, args.seed, args.repeats, args.threads)
     if args.json:
         args.json.write_text(json.dumps(figures, indent=1) + "\n")
     return 0

@@ -20,8 +20,8 @@ from gesticulate.pipeline import SynthesisError, SynthesisRequest, SynthesisResu
 from gesticulate.pipeline.compose import place_clips
 from gesticulate.pipeline.conditions import speech_frames
 from gesticulate.pipeline.pauses import rest_weights
-from gesticulate.pipeline.stream import LEAD_S, LEAD_SLACK, SETTLE_MARGIN, Piece, stream_chunks, synthesize_streamed
-from gesticulate.transcript.vad import plan_chunks
+from gesticulate.pipeline.stream import LEAD_S, LEAD_SLACK, SETTLE_MARGIN, Piece, _joined, stream_chunks, synthesize_streamed
+from gesticulate.transcript.vad import Chunk, plan_chunks
 
 from .conftest import espeak
 
@@ -134,3 +134,9 @@ def test_the_shortest_take_is_one_piece(synthesizer: Synthesizer) -> None:
     result, pieces = synthesizer_stream(synthesizer, blip, SynthesisRequest())
     assert result.motion.num_frames == 3 and [p.motion.num_frames for _, p in pieces] == [3]
     assert set(result.timings) >= {"transcribe", "retrieve", "generate", "blend", "first_piece", "stream"}
+
+
+def test_later_chunks_are_joined_up_to_a_whisper_window() -> None:
+    s = 16000
+    chunks = [Chunk(0, 10 * s), Chunk(11 * s, 20 * s), Chunk(21 * s, 35 * s), Chunk(36 * s, 50 * s), Chunk(51 * s, 90 * s)]
+    assert _joined(chunks, s, 30.0) == [Chunk(0, 10 * s), Chunk(11 * s, 35 * s), Chunk(36 * s, 50 * s), Chunk(51 * s, 90 * s)]

@@ -77,6 +77,14 @@ T = TypeVar("T")
 # the batch plan's chunks (up to 15 s, joined at pauses) are kept.
 LEAD_S = 15.0
 LEAD_SLACK = 1.25  # a first chunk up to this many times LEAD_S is left whole
+# The chunks after the first are joined up to this span: one Whisper call reads 30 s, so 15 s
+# chunks cost twice the calls (measured on the BEAT2 take: recognition 25 s streamed in 15 s
+# chunks against 9.5 s for the batch run).
+JOIN_S = 30.0
+# Pieces go out at once while less than this much motion is published ahead of where the page
+# plays (counted from the first piece); further ahead, seams are joined once per recognised chunk,
+# in bigger batches.
+HUNGRY_S = 8.0
 # Recognised speech needed after a window before it is drawn: a unit found on a later word starts
 # a third of its length before it; units up to 3x this long start where the batch run puts them.
 LOOKAHEAD_S = 2.0
@@ -119,9 +127,10 @@ Publish = Callable[[Piece], None]
 
 # --- hearing: the one place that calls the recogniser --------------------------------------------------------------
 
-def stream_chunks(samples: NDArray, rate: int, lead_s: float = LEAD_S) -> list[Chunk]:
-    """The batch recogniser's chunks, the first cut at a pause to about ``lead_s`` (its words are needed first)."""
-    chunks = plan_chunks(samples, rate)
+def stream_chunks(samples: NDArray, rate: int, lead_s: float = LEAD_S, join_s: float = JOIN_S) -> list[Chunk]:
+    """The batch recogniser's chunks, the first cut at a pause to about ``lead_s`` (its words are needed first),
+    the later ones joined while they span at most ``join_s``."""
+    chunks = _joined(plan_chunks(samples, rate), rate, join_s)
     if not chunks or (chunks[0].end - chunks[0].start) <= lead_s * LEAD_SLACK * rate:
         return chunks
     first = chunks[0]
@@ -131,6 +140,17 @@ def stream_chunks(samples: NDArray, rate: int, lead_s: float = LEAD_S) -> list[C
         return chunks
     cut = first.start + parts[0].end
     return [Chunk(first.start, cut), Chunk(cut, first.end), *chunks[1:]]
+
+
+def _joined(chunks: list[Chunk], rate: int, join_s: float) -> list[Chunk]:
+    """The first chunk as it is, the later ones joined (pauses between them included) up to ``join_s`` each."""
+    out = chunks[:1]
+    for c in chunks[1:]:
+        if len(out) > 1 and c.end - out[-1].start <= join_s * rate:
+            out[-1] = Chunk(out[-1].start, c.end)
+        else:
+            out.append(c)
+    return out
 
 
 def recognize_chunk(synth: Synthesizer, samples: NDArray, rate: int, chunk: Chunk, known: list[Word]) -> Transcription:
@@ -427,10 +447,18 @@ class _Stream:
         cond = self.timed("generate", self.conditions)
         while self.can_draw(frontier):
             self.timed("generate", lambda: self.draw(cond))
-            self.timed("blend", lambda: self.join(cond))
-            self.timed("blend", lambda: self.emit(final and not self.can_draw(frontier)))
+            if self.hungry():
+                self.timed("blend", lambda: self.join(cond))
+                self.timed("blend", lambda: self.emit(final and not self.can_draw(frontier)))
         self.timed("blend", lambda: self.join(cond))
         self.timed("blend", lambda: self.emit(final))
+
+    def hungry(self) -> bool:
+        """Whether the published motion is less than ``HUNGRY_S`` ahead of where the page plays."""
+        if self.first_piece_s is None:
+            return True
+        playing_at = time.perf_counter() - self.t0 - self.first_piece_s
+        return self.published / FPS - playing_at < HUNGRY_S
 
     def timed(self, stage: str, work: Callable[[], T]) -> T:
         """``work()``, its seconds added to ``stage``'s (the stages overlap in a stream: each is the time spent in it)."""
