@@ -46,6 +46,10 @@ def test_synth_user_errors_are_messages_not_tracebacks(tmp_path: Path) -> None:
                          capture_output=True, text=True)
     assert run.returncode == 2 and "gamma" in run.stderr and "Traceback" not in run.stderr
     assert not (tmp_path / "o.bvh").exists()
+    run = subprocess.run([sys.executable, "-m", "gesticulate", "synth", str(wav), "--asr-model", str(tmp_path / "nowhere"),
+                          "-o", str(tmp_path / "o.bvh")], capture_output=True, text=True)
+    assert run.returncode == 2 and "no Whisper model folder" in run.stderr and "--asr pocketsphinx" in run.stderr
+    assert "Traceback" not in run.stderr and not (tmp_path / "o.bvh").exists()
 
 
 def test_seed_pose_is_where_the_motion_starts(tmp_path: Path, synthesizer: Synthesizer) -> None:

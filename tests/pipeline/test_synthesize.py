@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
+import subprocess
 
 import jsonschema
 import numpy as np
 import pytest
 
-from gesticulate.audio.decode import DecodedAudio
+from gesticulate.audio.decode import DecodedAudio, decode_audio
 from gesticulate.formats.bvh import parse_bvh
 from gesticulate.motion.motion import Motion
 from gesticulate.paths import REPO_ROOT
@@ -48,6 +49,7 @@ def test_speech_gives_motion_as_long_as_the_audio(synthesizer: Synthesizer, spee
     assert doc["gamma"] == pytest.approx(result.gamma)
     assert len(doc["words"]) == len(result.words)
     assert parse_bvh(result.bvh()).num_frames == result.motion.num_frames
+    assert result.motion.meta["asr"] == "whisper" and result.motion.meta["language"] == "en"
 
 
 def test_same_seed_same_motion_other_seed_other_motion(synthesizer: Synthesizer, speech: DecodedAudio) -> None:
@@ -64,6 +66,14 @@ def test_given_transcript_is_aligned_not_recognised(synthesizer: Synthesizer, sp
     result = synthesizer.synthesize(speech, SynthesisRequest(transcript=text))
     assert [w.text for w in result.words][:4] == ["hello", "everyone", "thank", "you"]
     assert all(0.0 <= w.start <= w.end <= speech.duration + 1e-6 for w in result.words)
+
+
+def test_other_languages_get_rhythm_gestures_only(synthesizer: Synthesizer) -> None:
+    text = "Hallo zusammen, danke, dass ihr gekommen seid. Ich zähle: eins, zwei, drei. Stopp, okay, super."
+    wav = subprocess.run(["espeak-ng", "--stdout", "-v", "de", text], capture_output=True, check=True).stdout
+    result = synthesizer.synthesize(decode_audio(wav), SynthesisRequest(style="excited"))
+    assert result.motion.meta["language"] == "de" and "rhythm gestures only" in str(result.motion.meta["notice"])
+    assert result.words and result.placements == []  # heard, shown, but kept from the English retrieval
 
 
 @pytest.mark.parametrize("kind", ["silence", "noise", "music"])
