@@ -42,7 +42,8 @@ def test_train_export_and_evaluate_a_toy_model(tmp_path) -> None:
     from gesticulate.retrieval.train import STATE, train
 
     data = toy_data()
-    small = ModelConfig(width=16, frame_dim=8, seg_dim=16, motion_pca=8, n_keywords=3, word_hidden=16, motion_low_layers=2,
+    small = ModelConfig(width=16, frame_dim=8, seg_dim=16, motion_pca=8, n_keywords=3, n_types=3, word_hidden=16,
+                        motion_low_layers=2,
                         motion_high_convs=3, speech_layers=1)
     cfg = RetrievalConfig(model=small, train=TrainConfig(minutes=1.0, max_steps=4, batch=3, threads=1, neutral_batch=2))
     res = train(cfg, data, tmp_path / "run", log_every=1)

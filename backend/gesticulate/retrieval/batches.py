@@ -126,10 +126,14 @@ def sample(
 
 def make_batch(
     data: RetrievalData, items: list[int], stats: MotionStats, keywords: KeywordIndex, rng: np.random.Generator | None,
-    aug: AugmentConfig | None, crop: int | None, motions: list[NDArray] | None = None,
+    aug: AugmentConfig | None, crop: int | None, motions: list[NDArray] | None = None, units: list[int] | None = None,
+    stretch: bool = True,
 ) -> Batch:
-    units = [pair_unit(data, i, rng) for i in items]
-    parts = [sample(data, i, u, stats, keywords, rng, aug, crop, motions=motions) for i, u in zip(items, units, strict=True)]
+    """``stretch``: the speech stretched to its paired unit, with the unit's motion (frame level); else the speech
+    at its own length and no motion (segment level: a shared length would tell a pair apart without meaning)."""
+    units = [pair_unit(data, i, rng) for i in items] if units is None else units
+    parts = [sample(data, i, u if stretch else -1, stats, keywords, rng, aug, crop, motions=motions)
+             for i, u in zip(items, units, strict=True)]
     length = max(len(p[0]) for p in parts)
     valid = np.zeros((len(items), length), dtype=bool)
     for i, p in enumerate(parts):

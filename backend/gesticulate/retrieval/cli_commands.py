@@ -42,7 +42,7 @@ def train_all(minutes: float, steps: int, ablation_minutes: float, ablation_step
     print(f"data: {len(data.items)} clips, {len(data.unit_ids)} units, {len(data.types)} types ({time.time() - t0:.0f} s)",
           flush=True)
     done: dict[str, dict[str, float]] = {}
-    base = RetrievalConfig(model=ModelConfig(n_keywords=len(data.types)),
+    base = RetrievalConfig(model=ModelConfig(n_keywords=len(data.types), n_types=len(data.types)),
                            train=TrainConfig(minutes=minutes, max_steps=steps, threads=threads))
     if minutes > 0:
         res = train(base, data, RUNS_DIR / "full", resume=resume)
@@ -119,6 +119,7 @@ def format_tables(r: dict) -> str:
             lines.append(row(label, t1[k]))
     ours = t1["ours"]
     lines.append(row("ours without hubness correction", ours["no_hub_correction"]))
+    lines.append(row("ours, unit cosine only (no type points)", ours["unit_cosine_only"]))
     lines.append(row("ours, keyword-gated", ours["keyword_gated"]))
     lines.append(row("ours, audio + 10 dB SNR noise", ours["noise_10db"]))
     if "asr_subset" in ours:

@@ -34,6 +34,7 @@ class ModelConfig:
     time_periods: tuple[float, ...] = ()
     word_hidden: int = 256  # hidden width of the per-word MLP head (0: linear)
     n_keywords: int = 0  # types whose keyword hits enter the segment embedding (set from the data; 0: none)
+    n_types: int = 0  # learned type points in the segment space (set from the data; 0: none)
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,9 @@ class LossConfig:
     type_positive: float = 0.5
     bank: float = 0.5  # weight of ``bank_infonce`` added to the total (0: in-batch negatives only, as the paper)
     neutral: float = 0.5  # weight of the null-class loss on neutral speech (bank + null point, speech only)
+    # Weight of the type-point losses: speech segments and unit motions each classified among the type points
+    # (speech also against the no-gesture point), so that both towers gather a type's clips round one point.
+    types: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -122,6 +126,7 @@ def ablation(name: str, base: RetrievalConfig) -> RetrievalConfig:
         "no_distill": (m, replace(lo, distill=False)),
         "no_frame": (m, replace(lo, frame_level=False)),
         "no_keywords": (replace(m, n_keywords=0), lo),
+        "no_type_points": (replace(m, n_types=0), lo),
     }
     if name not in variants:
         raise KeyError(f"unknown ablation {name!r}; one of {sorted(variants)}")
@@ -129,4 +134,4 @@ def ablation(name: str, base: RetrievalConfig) -> RetrievalConfig:
     return replace(base, name=name, model=mm, loss=ll)
 
 
-ABLATIONS = ("no_audio", "no_sentence", "no_audio_no_sentence", "no_distill", "no_frame", "no_keywords")
+ABLATIONS = ("no_audio", "no_sentence", "no_audio_no_sentence", "no_distill", "no_frame", "no_keywords", "no_type_points")

@@ -62,11 +62,25 @@ def load_null(model_dir: Path) -> NDArray[np.float32]:
         return z["null"].astype(np.float32)
 
 
+def load_type_points(model_dir: Path) -> NDArray[np.float32] | None:
+    """The model's type points, or None for a model without them."""
+    path = model_dir / "types.npy"
+    if path.is_file():
+        return np.load(path).astype(np.float32)
+    npz = model_dir / "library_embeddings.npz"
+    if npz.is_file():
+        with np.load(npz) as z:
+            if "types" in z.files:
+                return z["types"].astype(np.float32)
+    return None
+
+
 def encode_queries(
     speech: SpeechQueryEncoder, data: RetrievalData, items: list[int], keywords: KeywordIndex, noisy: bool = False,
-    transcripts: dict[int, list[Word]] | None = None,
+    transcripts: dict[int, list[Word]] | None = None, stretch: bool = False,
 ) -> tuple[list[NDArray], NDArray]:
-    """Frame and segment embeddings of each query, its speech stretched to its paired unit (the nearest in length)."""
+    """Frame and segment embeddings of each query at its own length, or (``stretch``, frame level) stretched to
+    the unit of its type nearest in length: that unit's length must not reach the segment level."""
     stats = _identity_stats(data.motion[0].shape[1])
     text_enc = None
     if transcripts is not None:
@@ -84,7 +98,8 @@ def encode_queries(
             kw["words"] = ws
             kw["word_vecs"] = text_enc.word_features(toks) if toks else np.zeros((0, 384), np.float32)
             kw["sentence"] = text_enc.embed([" ".join(toks)])[0]
-        a, t, s, hits, _ = sample(data, i, pair_unit(data, i, None), stats, keywords, None, None, None, **kw)
+        unit = pair_unit(data, i, None) if stretch else -1
+        a, t, s, hits, _ = sample(data, i, unit, stats, keywords, None, None, None, **kw)
         f, g = speech.encode(a, t, s, hits if keywords.n else None)
         frames.append(f)
         segs.append(g)
@@ -239,27 +254,36 @@ def evaluate_model(model_dir: Path, data: RetrievalData, seed: int = 0, robustne
     m_frames, m_seg = encode_motion(model_dir / "motion_encoder.onnx", data.motion)
     null = load_null(model_dir)
     hub = hub_bias(speech, data, m_seg, keywords)
-    q_frames, q_seg = encode_queries(speech, data, test, keywords)
+    _, q_seg = encode_queries(speech, data, test, keywords)
     unit_type = data.type_of
     n_types = len(data.types)
     is_typed = np.array([lab < n_types for lab in labels])
 
+    points = load_type_points(model_dir)
+
+    def unit_scores(q: NDArray) -> NDArray:
+        """What Retriever ranks by: the unit's hubness-corrected cosine plus its type point's cosine."""
+        s = q @ m_seg.T - hub
+        return s if points is None else s + (q @ points.T)[:, unit_type]
+
     def tables(q: NDArray, sel: NDArray, lab: list[int], fit: NDArray) -> dict[str, object]:
-        scores = q @ m_seg.T - hub
+        scores = unit_scores(q)
         t = type_top1(scores[sel], [x for x, s in zip(lab, sel, strict=True) if s], unit_type, np.random.default_rng(seed + 1))
         best_type = unit_type[scores.argmax(1)]
         return {**t, "gesture": gesture_decision(scores.max(1) - q @ null, best_type, lab, n_types, fit)}
 
     fit = fit_half(data, test)
     out: dict[str, object] = tables(q_seg, is_typed, labels, fit)
-    out["no_hub_correction"] = type_top1((q_seg @ m_seg.T)[is_typed], [x for x in labels if x < n_types], unit_type,
+    out["no_hub_correction"] = type_top1((unit_scores(q_seg) + hub)[is_typed], [x for x in labels if x < n_types], unit_type,
                                          np.random.default_rng(seed + 1))
+    out["unit_cosine_only"] = type_top1((q_seg @ m_seg.T - hub)[is_typed], [x for x in labels if x < n_types], unit_type,
+                                        np.random.default_rng(seed + 1))
     kw_hits = np.stack([KeywordIndex(data.type_keywords).hits([w.text for w in data.words[i]]) for i in test])
-    gated = q_seg @ m_seg.T - hub + 1e3 * (kw_hits[:, unit_type] > 0)
+    gated = unit_scores(q_seg) + 1e3 * (kw_hits[:, unit_type] > 0)
     out["keyword_gated"] = type_top1(gated[is_typed], [x for x in labels if x < n_types], unit_type,
                                      np.random.default_rng(seed + 1))
     typed_units = [pair_unit(data, i, None) for i in typed]
-    typed_frames = [q_frames[k] for k, i in enumerate(test) if data.items[i].type != NULL]
+    typed_frames, _ = encode_queries(speech, data, typed, keywords, stretch=True)
     out["frame"] = frame_accuracy(typed_frames, m_frames, typed_units, np.random.default_rng(seed))
     cf, offs = context_queries(speech, data, typed, keywords, seed)
     out["frame_in_context"] = frame_accuracy(cf, m_frames, typed_units, np.random.default_rng(seed), offsets=offs)

@@ -21,6 +21,7 @@ MOTION_ONNX = "motion_encoder.onnx"
 LIBRARY_NPZ = "library_embeddings.npz"
 LIBRARY_JSON = "library_units.json"
 NULL_NPY = "null.npy"  # the no-gesture point, beside each exported model
+TYPES_NPY = "types.npy"  # the type points (models with n_types)
 ANCHOR_HALF = 5  # frames either side of a unit's one-third point kept as its placement anchor
 
 
@@ -80,6 +81,8 @@ def export_onnx(folder: Path, out: Path) -> RetrievalConfig:
         )
     cfg.save(out / "config.json")
     np.save(out / NULL_NPY, model.null_point().detach().numpy().astype(np.float32))
+    if m.n_types:
+        np.save(out / TYPES_NPY, model.type_points().detach().numpy().astype(np.float32))
     return cfg
 
 
@@ -107,9 +110,11 @@ def library_embeddings(out: Path, data: RetrievalData) -> None:
     keywords = KeywordIndex(data.type_keywords if cfg.model.n_keywords else [])
     hub = hub_bias(SpeechQueryEncoder(out / SPEECH_ONNX), data, seg16.astype(np.float32), keywords)
     null = np.load(out / NULL_NPY)
+    extra = {"types": np.load(out / TYPES_NPY).astype(np.float16)} if (out / TYPES_NPY).is_file() else {}
     np.savez_compressed(out / LIBRARY_NPZ, segment=seg16, anchor=np.stack(anchors).astype(np.float16), hub=hub.astype(np.float16),
-                        null=null.astype(np.float16))
-    (out / NULL_NPY).unlink()
+                        null=null.astype(np.float16), **extra)
+    for name in (NULL_NPY, TYPES_NPY):
+        (out / name).unlink(missing_ok=True)
     from gesticulate.library import load_library
 
     lib = load_library()

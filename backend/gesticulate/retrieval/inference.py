@@ -123,6 +123,7 @@ class Retriever:
     anchor: NDArray[np.float32] = field(init=False, repr=False)
     hub: NDArray[np.float32] = field(init=False, repr=False)
     null: NDArray[np.float32] = field(init=False, repr=False)
+    type_points: NDArray[np.float32] | None = field(init=False, repr=False)
     units: list[dict] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -134,6 +135,7 @@ class Retriever:
             self.anchor = z["anchor"].astype(np.float32)
             self.hub = z["hub"].astype(np.float32)
             self.null = z["null"].astype(np.float32)
+            self.type_points = z["types"].astype(np.float32) if "types" in z.files else None
         doc = json.loads((self.model_dir / "library_units.json").read_text())
         self.units = doc["units"]
         self.types = doc["types"]
@@ -166,8 +168,11 @@ class Retriever:
         return frames, seg, f0
 
     def scores(self, seg: NDArray) -> tuple[NDArray, float]:
-        """Per unit, the hubness-corrected cosine; and the no-gesture score."""
-        return self.segment @ seg - self.hub, float(self.null @ seg)
+        """Per unit, the hubness-corrected cosine plus its type point's cosine; and the no-gesture score."""
+        s = self.segment @ seg - self.hub
+        if self.type_points is not None:
+            s = s + (self.type_points @ seg)[self._unit_type]
+        return s, float(self.null @ seg)
 
     def retrieve(self, said: list[Word], audio: NDArray, sr: int = 16000) -> list[Placement]:
         from gesticulate.audio.features import audio_features

@@ -235,6 +235,10 @@ class RetrievalModel(nn.Module):
         self.speech = SpeechEncoder(cfg)
         self.motion = MotionEncoder(cfg)
         self.null = nn.Parameter(torch.randn(cfg.seg_dim) * 0.1)  # "no gesture", normalised where used
+        self.types = nn.Parameter(torch.randn(max(cfg.n_types, 1), cfg.seg_dim) * 0.1)  # one point per type
 
     def null_point(self) -> Tensor:
         return F.normalize(self.null, dim=-1)
+
+    def type_points(self) -> Tensor:
+        return F.normalize(self.types, dim=-1)

@@ -43,11 +43,12 @@ def _tensors(b: Batch) -> tuple[torch.Tensor, ...]:
             torch.from_numpy(b.motion), torch.from_numpy(b.valid), torch.from_numpy(b.keywords))
 
 
-def _encode(model: RetrievalModel, audio: torch.Tensor, text: torch.Tensor, sentence: torch.Tensor, motion: torch.Tensor,
-            valid: torch.Tensor, keywords: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-    pad = ~valid
-    s_frames, s_seg = model.speech(audio, text, sentence, pad, keywords)
-    m_frames, m_seg = model.motion(motion, pad)
+def _encode(model: RetrievalModel, x: tuple[torch.Tensor, ...],
+            own: tuple[torch.Tensor, ...]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Frames from the speech stretched to its unit (``x``), the segment from the speech at its own length (``own``)."""
+    s_frames, _ = model.speech(x[0], x[1], x[2], ~x[4], x[5])
+    _, s_seg = model.speech(own[0], own[1], own[2], ~own[4], own[5])
+    m_frames, m_seg = model.motion(x[3], ~x[4])
     return s_frames, s_seg, m_frames, m_seg
 
 
@@ -97,12 +98,14 @@ def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int =
                 g["lr"] = lr
             b = make_batch(data, items, stats, keywords, rng, tc.augment, tc.crop, motions)
             x = _tensors(b)
+            own = _tensors(make_batch(data, items, stats, keywords, rng, tc.augment, tc.crop, motions, b.units.tolist(),
+                                      stretch=False))
             model.train()
-            enc = _encode(model, x[0], x[1], x[2], x[3], x[4], x[5])
+            enc = _encode(model, x, own)
             tenc = None
             if teacher is not None:
                 with torch.no_grad():
-                    tenc = _encode(teacher, x[0], x[1], x[2], x[3], x[4], x[5])
+                    tenc = _encode(teacher, x, own)
             units = torch.from_numpy(b.units)
             parts = total_loss(cfg.loss, enc[0], enc[1], enc[2], enc[3], x[4], tenc, torch.from_numpy(b.types))
             loss, l_bank, l_null = parts.total, None, None
@@ -113,11 +116,16 @@ def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int =
                 loss = loss + cfg.loss.bank * l_bank
                 if neutral_items and cfg.loss.neutral > 0:
                     pick = rng.choice(neutral_items, size=min(tc.neutral_batch, len(neutral_items)), replace=False).tolist()
-                    nb = _tensors(make_batch(data, pick, stats, keywords, rng, tc.augment, tc.crop, motions))
+                    nb = _tensors(make_batch(data, pick, stats, keywords, rng, tc.augment, tc.crop, motions, stretch=False))
                     _, n_seg = model.speech(nb[0], nb[1], nb[2], ~nb[4], nb[5])
                     none = torch.full((len(pick),), -1, dtype=torch.long)
                     l_null = bank_infonce(n_seg, bank, none, bank_types, cfg.loss.tau, cfg.loss.type_positive, null)
                     loss = loss + cfg.loss.neutral * l_null
+            if cfg.model.n_types and cfg.loss.types > 0:
+                loss = loss + cfg.loss.types * _type_loss(model, enc[1], enc[3], b.types, bank_types[units], cfg.loss.tau)
+                if l_null is not None:
+                    loss = loss + cfg.loss.types * cfg.loss.neutral * _type_loss(
+                        model, n_seg, None, np.full(len(pick), cfg.model.n_types), None, cfg.loss.tau)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
@@ -144,6 +152,19 @@ def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int =
     (out / "result.json").write_text(json.dumps({"steps": step, "seconds": round(seconds, 1), "final_loss": loss_avg}) + "\n")
     log.close()
     return TrainResult(step, seconds, loss_avg, out)
+
+
+def _type_loss(model: RetrievalModel, s_seg: torch.Tensor, m_seg: torch.Tensor | None, labels: np.ndarray,
+               unit_types: torch.Tensor | None, tau: float) -> torch.Tensor:
+    """Speech segments classified among the type points and the no-gesture point (label ``n_types``), and unit
+    motions among the type points."""
+    points = model.type_points()
+    lab = torch.from_numpy(np.asarray(labels, dtype=np.int64))
+    logits = torch.cat([s_seg @ points.T, (s_seg @ model.null_point())[:, None]], dim=1) / tau
+    loss = torch.nn.functional.cross_entropy(logits, lab)
+    if m_seg is not None and unit_types is not None:
+        loss = loss + torch.nn.functional.cross_entropy(m_seg @ points.T / tau, unit_types)
+    return loss
 
 
 def _save(out: Path, model: RetrievalModel, teacher: RetrievalModel | None, opt: torch.optim.Optimizer, stats: MotionStats,
