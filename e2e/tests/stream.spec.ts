@@ -36,7 +36,9 @@ test("a streamed take plays from its first piece; a seek past what arrived waits
   await expect.poll(async () => (await stats(page))?.firstFrameAt ?? null, { timeout: 300_000, intervals: [100] }).not.toBeNull();
   const first = (await stats(page)) as StreamStats;
   expect(first.doneAt).toBeNull(); // playing while the take is still being made
-  expect((await state(page)).sampleId).toMatch(/^take:/);
+  // On the stage, but not yet as the take (takeId stays null until the finished take is shown).
+  expect((await state(page)).sampleId).toBe(`file:${basename(wav)}`);
+  expect((await state(page)).takeId).toBeNull();
   await expect.poll(() => audioTime(page), { timeout: 20_000 }).toBeGreaterThan(0.5);
 
   // Seek near the end: the motion there is not made yet, so playback waits and says so.
@@ -51,6 +53,7 @@ test("a streamed take plays from its first piece; a seek past what arrived waits
   await expect.poll(() => audioTime(page), { timeout: 300_000, intervals: [250] }).toBeGreaterThan(60.5);
   expect((await stats(page))?.seekWaits).toBeGreaterThanOrEqual(1);
   // The finished take replaces the streamed motion: all its frames, the same take on the stage.
+  await expect.poll(async () => (await state(page)).takeId, { timeout: 300_000, intervals: [500] }).not.toBeNull();
   const id = (await state(page)).takeId as string;
   const fetchTake = () => page.evaluate(async (tid) => (await fetch(`/api/takes/${tid}`)).json() as Promise<Record<string, unknown>>, id);
   await expect.poll(async () => (await fetchTake()).status, { timeout: 300_000, intervals: [500] }).toBe("done");

@@ -14,7 +14,7 @@
  */
 import { ApiError, errorMessage } from "./api";
 import { parseMotion, type Motion, type Segment, type Word } from "./motionJson";
-import { takePlaying } from "./playing";
+import { filePlaying } from "./playing";
 import { SseParser, followTake, parseProgress, type ProgressUpdate } from "./progress";
 import { canonicalSkeleton } from "./skeleton";
 import { fetchTakeAudio, parseTake, takeUrl, type Take } from "./takesApi";
@@ -242,7 +242,8 @@ export class TakeStream {
     if (!(await this.audioReady)) return; // no audio: the finished take is shown as before
     // The first pose at once; the speech once RESUME_S of motion is there (the gate starts it).
     const ready = !mustWait(0, this.motion.arrived, this.motion.total, this.motion.fps, true);
-    this.viewer.load(this.motion, takePlaying(this.take.id), this.take.filename, { audio: this.audio, autoplay: ready });
+    // Not yet "the take" on the stage (the test hook's takeId, the history's highlight): that is the finished one.
+    this.viewer.load(this.motion, filePlaying("json", this.take.filename), this.take.filename, { audio: this.audio, autoplay: ready });
     this.waiting = this.held = !ready;
     this.stats.startedAt = performance.now();
     if (ready) this.stats.playingAt = this.stats.startedAt;
