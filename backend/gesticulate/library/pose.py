@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from gesticulate.constants import FPS
 from gesticulate.motion.hands import RELAXED, HandShape, hand_local_rotations
 from gesticulate.motion.motion import Motion
 from gesticulate.motion.rotations import (
@@ -225,7 +226,7 @@ class Key:
     move: float
 
 
-def keys_to_motion(skeleton: Skeleton, keys: list[Key], fps: float = 30.0, meta: dict | None = None) -> Motion:
+def keys_to_motion(skeleton: Skeleton, keys: list[Key], fps: float = FPS, meta: dict | None = None) -> Motion:
     """Eased slerps between keys; the pose holds between one key's arrival and the next move."""
     end = keys[-1].time
     n = round(end * fps) + 1
@@ -243,7 +244,7 @@ def keys_to_motion(skeleton: Skeleton, keys: list[Key], fps: float = 30.0, meta:
     return Motion(skeleton, fps, root, quat_continuous(quat_normalize(rot), axis=0), dict(meta or {}))
 
 
-def schedule(poser: Poser, poses: list[tuple[float, float, KeyPose]], fps: float = 30.0, meta: dict | None = None,
+def schedule(poser: Poser, poses: list[tuple[float, float, KeyPose]], fps: float = FPS, meta: dict | None = None,
              lead: float = 0.25) -> Motion:
     """``(start, duration, pose)`` moves from the natural rest, back to rest at the end.
 

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from gesticulate.constants import FPS
 from gesticulate.motion.motion import Motion
 from gesticulate.motion.rotations import quat_continuous, quat_normalize
 from gesticulate.paths import MODELS_DIR
@@ -157,7 +158,7 @@ def save_library(units: list[GestureUnit], motions: list[Motion], folder: Path, 
         "version": VERSION,
         "skeleton": sk.name,
         "joints": list(sk.names),
-        "fps": 30.0,
+        "fps": FPS,
         "total_frames": offset,
         **info,
         "units": [u.to_json() for u in placed],
