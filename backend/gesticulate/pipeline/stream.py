@@ -14,8 +14,9 @@ the finished take's frames exactly.
 Where a streamed take may differ from the batch one (README, "Streamed takes"):
 - what depends on words not yet recognised: the pause value of the speech condition (the mean
   over the pauses heard so far), the words' contextual text vectors (read with the words before
-  them only), the automatic gamma (from the words known when the first window is drawn), and
-  a unit whose word comes too late to start before frames already drawn (it is left out);
+  them only), the automatic gamma (from the words known when the first window is drawn), the
+  side of a one-hand unit (it alternates from the one before, which a later retrieval call does
+  not see), and a unit whose word comes too late to start before frames already drawn (left out);
 - the speech features' normalisation uses the 30 s pieces analysed so far (one piece: the same);
 - the seam regions of eq. 26 are redrawn with their own random numbers, as they become ready (the
   batch run redraws them all in one batch after generation), so those frames differ, the settled
@@ -49,7 +50,7 @@ from gesticulate.diffusion.representation import upper_body_channels
 from gesticulate.diffusion.sampler import Conditions
 from gesticulate.formats.motion_json import motion_to_json
 from gesticulate.motion.motion import Motion, resample
-from gesticulate.pipeline.compose import place_clips
+from gesticulate.pipeline.compose import keep_torso_lean, place_clips
 from gesticulate.pipeline.conditions import StyleChoice, choose_gamma, hold_pauses, speech_frames
 from gesticulate.pipeline.pauses import settle_pauses
 from gesticulate.pipeline.synthesize import (
@@ -311,8 +312,9 @@ class _Stream:
         feats = self.features.raw[: self.features.ready]
         placements = [replace(p, word=p.word + first) for p in self.synth.retriever.retrieve_features(self.words[first:], feats)]
         taken = [c.placement for c in self.clips]
+        gap = self.synth.retriever.min_gap  # the retriever's own spacing between units
         new = [p for p in placements if self.generated <= round(p.start * FPS) < frontier
-               and all(p.end <= o.start or p.start >= o.end for o in taken)]
+               and all(p.end + gap <= o.start or p.start >= o.end + gap for o in taken)]
         clips = place_clips(new, self.synth.library, self.synth.generator, self.n_frames, self.synth.seams.fade)
         self.clips = sorted([*self.clips, *clips], key=lambda c: c.start)
         n, dim = self.n_frames, self.synth.generator.feature_dim
@@ -359,8 +361,9 @@ class _Stream:
         drawn = min(self.generated, self.n_frames)
         sides: list[Clip] = []
         while self.seamed < len(self.clips):
-            # As generate_around hands them to the seams: the channels not held taken from the drawn motion.
-            clip = adopt_generated([self.clips[self.seamed]], self.drawn[: self.n_frames], self.channels)[0]
+            clip = self._as_generated(self.clips[self.seamed], drawn)
+            if clip is None:
+                break
             side = replace(clip, fade_out=0) if not self.opened else replace(clip, fade_in=0)
             if self._seam_reach(side) > drawn:
                 break
@@ -378,6 +381,22 @@ class _Stream:
         for side in sides:
             a, b = _seam_span(side, self.n_frames)
             self.joined[a:b] = faded[a:b]
+
+    def _as_generated(self, placed: Clip, drawn: int) -> Clip | None:
+        """The unit as generate_around hands it to the seams, over the frames of it drawn so far.
+
+        Its spine turned to lean as in the unit over the drawn hips (``keep_torso_lean``, also on the
+        motion of its core), then the channels not held taken from the drawn motion (``adopt_generated``).
+        Both are frame by frame, so a part of the unit gets what the whole one will; None before any is drawn.
+        """
+        m = min(len(placed.features), drawn - placed.start)
+        if m <= placed.fade_in:
+            return None
+        part = placed if m == len(placed.features) else replace(placed, features=placed.features[:m], fade_out=0)
+        leaned, turned = keep_torso_lean(self.synth.generator, self.drawn[: self.n_frames], [part])
+        a, b = part.core
+        self.joined[a:b] = leaned[a:b]
+        return adopt_generated(turned, leaned, self.channels)[0]
 
     def _seam_reach(self, side: Clip) -> int:
         """The frame (exclusive) up to which joining the seams of ``side`` reads the motion."""
