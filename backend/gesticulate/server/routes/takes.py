@@ -114,7 +114,7 @@ def get_take(take_id: str, store: StoreDep, pool: PoolDep) -> dict[str, Any]:
 @router.get("/{take_id}/events", response_class=StreamingResponse, responses={
     200: {"content": {"text/event-stream": {}}, "description": "progress events, then `done` or `failed`; with "
           "`pieces=true` also `piece` events: the motion's frames as they are made (pipeline/stream.py)"},
-    **errors(404)})
+    **errors(404, 422)})
 async def take_events(take_id: str, request: Request, store: StoreDep, pool: PoolDep,
                       pieces: bool = False) -> StreamingResponse:
     # Store reads off the event loop: the store's lock may wait on a worker's commit (an fsync).
