@@ -37,7 +37,7 @@ def audio_features(wave: NDArray, sr: int = SAMPLE_RATE, fps: float = FPS, n_fra
     times, feats = [], []
     for start in range(0, max(len(y), 1), chunk):
         lo = max(0, start - pad)
-        t, f = _analyse(y[lo : start + chunk + pad], sr)
+        t, f = analyse_piece(y[lo : start + chunk + pad], sr)
         t = t + lo / sr
         keep = (t >= start / sr) & (t < (start + chunk) / sr) if len(y) > chunk else np.ones(len(t), bool)
         times.append(t[keep])
@@ -48,7 +48,7 @@ def audio_features(wave: NDArray, sr: int = SAMPLE_RATE, fps: float = FPS, n_fra
     return out.astype(np.float32)
 
 
-def _analyse(y: NDArray, sr: int) -> tuple[NDArray, NDArray]:
+def analyse_piece(y: NDArray, sr: int) -> tuple[NDArray, NDArray]:
     """Hop times (s) and the 44 channels at each 10 ms hop of one piece of audio."""
     import librosa
 

@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesticulate.audio.decode import DEFAULT_SAMPLE_RATE, DecodedAudio
-from gesticulate.audio.features import CHUNK_S, PAD_S, _analyse, normalize
+from gesticulate.audio.features import CHUNK_S, PAD_S, analyse_piece, normalize
 from gesticulate.blending.clips import Clip, adopt_generated, held_mask, known_frames
 from gesticulate.blending.crossfade import crossfade_seams
 from gesticulate.blending.resample import Region, resample_seams, seam_regions, window_around
@@ -207,7 +207,7 @@ class FeatureTrack:
 
     def _piece(self, y: NDArray, start: int, chunk: int, pad: int, whole: bool) -> tuple[NDArray, NDArray]:
         lo = max(0, start - pad)
-        t, f = _analyse(y[lo : start + chunk + pad], self.rate)
+        t, f = analyse_piece(y[lo : start + chunk + pad], self.rate)
         t = t + lo / self.rate
         keep = np.ones(len(t), bool) if whole else (t >= start / self.rate) & (t < (start + chunk) / self.rate)
         return t[keep], f[keep]
