@@ -54,7 +54,7 @@ def test_synth_user_errors_are_messages_not_tracebacks(tmp_path: Path) -> None:
 
 def test_seed_pose_is_where_the_motion_starts(tmp_path: Path, synthesizer: Synthesizer) -> None:
     # A held mid-gesture pose of a two-handed unit: far from any neutral stance.
-    unit = next(u for u in synthesizer.library.units if u.type == "RAISE_BOTH_HANDS")
+    unit = next(u for u in synthesizer.library.units if u.type == "HOORAY")
     motion = synthesizer.library.motion(unit.id)
     mid = motion.num_frames // 2
     held = Motion(motion.skeleton, motion.fps, np.repeat(motion.root_positions[mid : mid + 1], 15, axis=0),

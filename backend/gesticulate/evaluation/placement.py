@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any, TypedDict
 
 from gesticulate.audio.decode import decode_audio
+from gesticulate.library.texts import load_texts
 from gesticulate.pipeline import SynthesisRequest, Synthesizer
 from gesticulate.transcript.words import Word, normalize_word
 
@@ -24,7 +25,7 @@ TOLERANCE_S = 1.0
 class Probe:
     sentence: str
     word: str  # the semantic word, as spoken
-    types: tuple[str, ...]  # unit types that show it
+    types: tuple[str, ...]  # unit types that show it (the sources' names too: read by meaning, ``types_by_meaning``)
 
 
 PROBES = (
@@ -76,9 +77,22 @@ def _word_time(words: list[Word], word: str) -> float | None:
     return None
 
 
+def types_by_meaning(names: tuple[str, ...]) -> frozenset[str]:
+    """The library's types (by meaning) that the probes' source type names belong to (unknown names dropped)."""
+    texts = load_texts()
+    out = set()
+    for name in names:
+        try:
+            out.add(texts.meaning_of(name))
+        except KeyError:
+            continue
+    return frozenset(out)
+
+
 def evaluate_placement(synthesizer: Synthesizer, recognise: bool = False) -> dict[str, Any]:
     rows: list[Row] = []
-    for probe in PROBES:
+    wanted = [types_by_meaning(probe.types) for probe in PROBES]
+    for probe, types in zip(PROBES, wanted, strict=True):
         audio = decode_audio(speak(probe.sentence))
         transcript = None if recognise else probe.sentence
         result = synthesizer.synthesize(audio, SynthesisRequest(transcript=transcript))
@@ -88,11 +102,11 @@ def evaluate_placement(synthesizer: Synthesizer, recognise: bool = False) -> dic
         placed: list[PlacedUnit] = [
             {"type": p.type, "unit": p.unit, "anchor": round(p.start + (p.end - p.start) / 3, 2), "word": p.word_text,
              "score": round(p.score, 3)} for p in result.placements]
-        hit = at is not None and any(p["type"] in probe.types and abs(p["anchor"] - at) <= TOLERANCE_S for p in placed)
+        hit = at is not None and any(p["type"] in types and abs(p["anchor"] - at) <= TOLERANCE_S for p in placed)
         rows.append({"sentence": probe.sentence, "word": probe.word, "word_time": at, "hit": hit, "placed": placed})
     hits = sum(r["hit"] for r in rows)
     placed_total = sum(len(r["placed"]) for r in rows)
-    relevant = sum(p["type"] in probe.types for probe, r in zip(PROBES, rows, strict=True) for p in r["placed"])
+    relevant = sum(p["type"] in types for types, r in zip(wanted, rows, strict=True) for p in r["placed"])
     return {
         "voice": VOICE, "transcript": "recognised" if recognise else "given", "tolerance_s": TOLERANCE_S,
         "sentences": len(rows), "hits": hits, "rate": round(hits / len(rows), 3),
