@@ -126,6 +126,7 @@ def format_tables(r: dict) -> str:
         a = ours["asr_subset"]
         lines.append(row(f"ours, recognised ({a['engine']}, n={a['n']})", a["asr"]))
         lines.append(row(f"ours, true text, same {a['n']}", a["true_text"]))
+        lines.append(row(f"ours, true words as a transcript, same {a['n']}", a["true_words"]))
     lines += ["", "Table 5 (ablations, short budget; compare with full_short), %", head]
     for k, v in r["table5"].items():
         lines.append(row(k, v))
@@ -180,17 +181,23 @@ def eval_semantic(data_root: Path, words_from: str = "recognised") -> dict[str, 
     A placement counts for a label when its word lies within ``LABEL_TOLERANCE_S`` of the labelled word and has
     its type; precision over placements, recall over labels, placements per minute of speech.
     """
+    import soundfile as sf
+
     from gesticulate.audio.features import audio_features
     from gesticulate.library.texts import load_texts
-    from gesticulate.retrieval.data import load_speech
     from gesticulate.retrieval.inference import Retriever
     from gesticulate.transcript.textgrid import read_textgrid
     from gesticulate.transcript.words import normalize_word
 
     take = data_root / "beat2" / BEAT2_TAKE
-    audio = load_speech(take.with_suffix(".wav")) if take.with_suffix(".wav").is_file() else None
-    if audio is None:
+    if not take.with_suffix(".wav").is_file():
         raise FileNotFoundError(f"{take}.wav not found")
+    audio, rate = sf.read(str(take.with_suffix(".wav")), dtype="float32", always_2d=True)
+    audio = audio.mean(axis=1)
+    if rate != 16000:
+        import librosa
+
+        audio = librosa.resample(audio, orig_sr=rate, target_sr=16000)
     aligned = [w for w in read_textgrid(take.with_suffix(".TextGrid")) if normalize_word(w.text)]
     texts = load_texts()
     labels = [(aligned[lab.word].start, lab.type) for s in texts.beat2 for lab in s.labels]

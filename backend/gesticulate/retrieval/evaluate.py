@@ -296,9 +296,11 @@ def evaluate_model(model_dir: Path, data: RetrievalData, seed: int = 0, robustne
             ssel = np.array([x < n_types for x in sl])
             _, asg = encode_queries(speech, data, sub, keywords, transcripts=transcripts)
             _, csg = encode_queries(speech, data, sub, keywords)
+            # The true words through the transcript path (lower case, no punctuation, as Retriever embeds them).
+            _, nsg = encode_queries(speech, data, sub, keywords, transcripts={i: data.words[i] for i in sub})
             sfit = fit_half(data, sub)
             out["asr_subset"] = {"n": len(sub), "engine": asr_engine(), "asr": tables(asg, ssel, sl, sfit),
-                                 "true_text": tables(csg, ssel, sl, sfit)}
+                                 "true_text": tables(csg, ssel, sl, sfit), "true_words": tables(nsg, ssel, sl, sfit)}
     return out
 
 
