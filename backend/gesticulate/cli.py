@@ -213,10 +213,24 @@ def _add_asr_flags(parser: argparse.ArgumentParser) -> None:
                         help="a faster-whisper model folder (default: $GESTICULATE_ASR_MODEL or the installed Whisper base)")
 
 
+def _cmd_idle(args: argparse.Namespace) -> int:
+    from gesticulate.diffusion.sampler import Generator
+    from gesticulate.pipeline.idle import IDLE_FILE, IdleConfig, make_idle, save_idle
+    from gesticulate.text.encoder import default_encoder
+
+    config = IdleConfig(style=args.style, seconds=args.seconds, seed=args.seed)
+    motion = make_idle(Generator.load(threads=2), default_encoder(), config)
+    out = Path(args.output) if args.output else IDLE_FILE
+    save_idle(motion, out)
+    print(f"idle motion: {motion.num_frames} frames, style {config.style!r}, seed {config.seed} -> {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gesticulate", description="Speech in, 3D gestures out.")
     sub = parser.add_subparsers(dest="command", required=True)
-    for add in (_add_serve, _add_synth, _add_bench, _add_check_retarget, _add_convert, _add_library, _add_train, _add_eval):
+    for add in (_add_serve, _add_synth, _add_bench, _add_check_retarget, _add_convert, _add_library, _add_train, _add_eval,
+                _add_idle):
         add(sub)
     return parser
 
@@ -355,6 +369,15 @@ def _add_eval(sub: Subparsers) -> None:
     evs.add_argument("--threads", type=int, default=2)
     _add_asr_flags(evs)
     evs.set_defaults(func=_cmd_eval_synthesis)
+
+
+def _add_idle(sub: Subparsers) -> None:
+    idle = sub.add_parser("idle", help="draw the character's motion while nobody speaks (models/idle/idle.npz)")
+    idle.add_argument("-o", "--output", help="npz file (default: models/idle/idle.npz)")
+    idle.add_argument("--style", default="calm and relaxed")
+    idle.add_argument("--seconds", type=float, default=14.0)
+    idle.add_argument("--seed", type=int, default=0)
+    idle.set_defaults(func=_cmd_idle)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -56,6 +56,14 @@ test("the app opens on the skinned mannequin, breathing and shifting weight, not
   expect(errors).toEqual([]);
 });
 
+/** The id of the library's first FINGERS_THREE unit on the right hand (ids change when the library is rebuilt). */
+async function threeUnit(page: Page): Promise<string> {
+  const units = (await (await page.request.get("/api/library")).json()) as { id: string; type: string; mirrored: boolean }[];
+  const unit = units.find((u) => u.type === "FINGERS_THREE" && !u.mirrored);
+  if (!unit) throw new Error("the library has no FINGERS_THREE unit");
+  return unit.id;
+}
+
 test("every bundled character plays a sample and counts three with its fingers", async ({ page }) => {
   const errors = await openViewer(page, "/?quality=high");
   // Three poses: both hands raised, a wave, a punch (sample, fraction of its duration).
@@ -91,10 +99,11 @@ test("every bundled character plays a sample and counts three with its fingers",
       shots.push(await page.locator("#viewport").screenshot());
     }
 
-    // Counting three: index, middle and ring straight, pinky and thumb folded.
-    await page.goto(`/?quality=high&character=${c.id}#library=20_FINGERS_THREE`);
+    // Counting three: index, middle and ring straight, pinky and thumb folded (the first right-hand unit).
+    const three = await threeUnit(page);
+    await page.goto(`/?quality=high&character=${c.id}#library=${three}`);
     await expect.poll(async () => (await state(page)).character, { timeout: 30_000 }).toBe(c.id);
-    await expect.poll(async () => (await state(page)).sampleId).toBe("library:20_FINGERS_THREE");
+    await expect.poll(async () => (await state(page)).sampleId).toBe(`library:${three}`);
     const unitDuration = ((await state(page)).numFrames - 1) / 30;
     await pauseAt(page, unitDuration * 0.5);
     const straightness = async (finger: string) => {

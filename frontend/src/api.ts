@@ -84,6 +84,11 @@ export async function fetchSampleMotion(id: string, fetchFn: FetchFn = fetch): P
   return getJson(`/api/samples/${encodeURIComponent(id)}/motion`, undefined, fetchFn);
 }
 
+/** The generator's idle motion (calm, no speech; pipeline/idle.py), not yet validated. */
+export async function fetchIdleMotion(fetchFn: FetchFn = fetch): Promise<unknown> {
+  return getJson("/api/idle", undefined, fetchFn);
+}
+
 /** The gesture library: every semantic gesture unit (see library.ts). */
 export async function fetchLibrary(fetchFn: FetchFn = fetch): Promise<LibraryUnit[]> {
   return parseLibraryList(await getJson("/api/library", undefined, fetchFn));

@@ -1,8 +1,10 @@
 /**
- * What the character does while nobody speaks: a real capture, not a T-pose. A speech take
- * (BEAT2's, served as a sample) keeps only its slow drift, as the pipeline does where nobody
- * speaks (pipeline/pauses.py keeps a 1 s moving average applied twice; here 2 s, since this
- * speaker never rests), so the gestures go and the sway, breathing and weight shifts stay.
+ * What the character does while nobody speaks, never a T-pose: a real capture (the BEAT2
+ * speaker's take, served as a sample), or, on a server without the data folder, the generator's
+ * own calm motion with no speech (/api/idle, pipeline/idle.py). Either keeps only its slow
+ * drift, as the pipeline does where nobody speaks (pipeline/pauses.py keeps a 1 s moving average
+ * applied twice; here 2 s, since the speaker never rests), so the gestures go and the sway,
+ * breathing and weight shifts stay.
  * Its calmest stretch (least wrist and hip travel) is cut out and made into a seamless loop:
  * the loop's first frames are faded in from the frames that follow its end in the capture,
  * so the wrap from the last frame to the first is a step the actor really made. Last, every
@@ -13,7 +15,7 @@ import { slerpFlat } from "./player";
 import type { Motion } from "./motionJson";
 import type { SkeletonDef } from "./skeleton";
 
-/** The sample the idle loop is cut from (the real speaker), and how long the loop is. */
+/** The sample the idle loop is cut from when the server has no idle motion, and how long the loop is. */
 export const IDLE_SAMPLE = "beat2-2_scott_0_1_1";
 export const IDLE_SECONDS = 8;
 export const IDLE_FADE_SECONDS = 1.5;

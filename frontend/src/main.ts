@@ -1,6 +1,6 @@
 /** Wiring: views (Speak, Takes, Library, Samples), URL routing, file drops, kiosk mode, test hook. */
 import "./style.css";
-import { fetchHealth, fetchSampleMotion } from "./api";
+import { fetchHealth, fetchIdleMotion, fetchSampleMotion } from "./api";
 import { IDLE_SAMPLE, idleLoop } from "./idle";
 import { parseMotion } from "./motionJson";
 import { CharacterPicker, characterFromSearch, choiceLabel } from "./characterPicker";
@@ -153,12 +153,19 @@ installTestHook({
   lookAt: (name, distance) => viewer.lookAtJoint(name, distance),
 });
 
-/** The idle loop from the real speaker's capture; without it (no data on the server) the rest pose stays. */
+/**
+ * The idle loop from the real speaker's capture where the server has the data folder, else from
+ * the generator's calm motion (/api/idle), which the app always ships: never the T-pose. The
+ * capture comes first: the generator's idle holds the arms out from the body (docs: its card).
+ */
 async function loadIdle(): Promise<void> {
-  try {
-    viewer.setIdle(idleLoop(parseMotion(await fetchSampleMotion(IDLE_SAMPLE), canonicalSkeleton), canonicalSkeleton));
-  } catch (e) {
-    console.info(`no idle loop: ${errorText(e)}`);
+  for (const source of [() => fetchSampleMotion(IDLE_SAMPLE), () => fetchIdleMotion()]) {
+    try {
+      viewer.setIdle(idleLoop(parseMotion(await source(), canonicalSkeleton), canonicalSkeleton));
+      return;
+    } catch (e) {
+      console.info(`no idle loop from this source: ${errorText(e)}`);
+    }
   }
 }
 

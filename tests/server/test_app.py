@@ -68,3 +68,10 @@ def test_library_lists_units_and_serves_their_motion(client):
     jsonschema.validate(doc, json.loads((SHARED_DIR / "motion.schema.json").read_text()))
     assert len(doc["frames"]) == three["frames"]
     assert client.get("/api/library/NOPE").status_code == 404
+
+
+def test_idle_motion_is_served_as_motion_json(shared_client) -> None:
+    r = shared_client.get("/api/idle")
+    assert r.status_code == 200, r.text
+    doc = r.json()
+    assert doc["fps"] == 30 and len(doc["frames"]) == 420 and doc["meta"]["name"] == "idle"

@@ -214,10 +214,3 @@ def swap_sides(text: str) -> str:
     """Left <-> right in a word-respecting way (``WAVE_LEFT_HAND`` and "left hand" alike)."""
     text = text.replace("_LEFT_", "_\x00L_").replace("_RIGHT_", "_LEFT_").replace("_\x00L_", "_RIGHT_")
     return _SIDE_RE.sub(lambda m: _SIDE_WORDS[m.group(0)], text)
-
-
-def __getattr__(name: str) -> dict[str, TypeText]:
-    # ``TEXTS`` is read lazily for training/pairing.py, which still imports it; new code calls load_texts().
-    if name == "TEXTS":
-        return load_texts().types
-    raise AttributeError(name)

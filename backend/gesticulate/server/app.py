@@ -16,8 +16,10 @@ from starlette.datastructures import MutableHeaders
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from gesticulate import __version__
+from gesticulate.formats.motion_json import motion_to_json
 from gesticulate.importers.catalog import find_takes
 from gesticulate.library.store import load_library
+from gesticulate.pipeline.idle import load_idle
 from gesticulate.server.limits import RateLimiter
 from gesticulate.server.models import ModelLoadError
 from gesticulate.server.routes import ROUTERS
@@ -94,6 +96,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.samples = {t.id: t for t in find_takes(settings.data_root)}
     app.state.motion_cache = MotionCache(settings.motion_cache_size)
     app.state.library = load_library(settings.library_dir) if (settings.library_dir / "manifest.json").is_file() else None
+    idle_file = settings.models_dir / "idle" / "idle.npz"
+    app.state.idle = motion_to_json(load_idle(idle_file)) if idle_file.is_file() else None
 
     app.add_middleware(NoSniff)
     if settings.cors_origins:

@@ -6,7 +6,7 @@ a plain module and a test can build an app with other objects in its state.
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import Depends, Request
 
@@ -54,6 +54,11 @@ def get_library(request: Request) -> GestureLibrary | None:
     return library
 
 
+def get_idle(request: Request) -> dict[str, Any] | None:
+    idle: dict[str, Any] | None = request.app.state.idle
+    return idle
+
+
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 StoreDep = Annotated[TakeStore, Depends(get_store)]
 PoolDep = Annotated[TakePool, Depends(get_pool)]
@@ -61,3 +66,4 @@ LimiterDep = Annotated[RateLimiter, Depends(get_limiter)]
 SamplesDep = Annotated[dict[str, Sample], Depends(get_samples)]
 MotionCacheDep = Annotated[MotionCache, Depends(get_motion_cache)]
 LibraryDep = Annotated[GestureLibrary | None, Depends(get_library)]
+IdleDep = Annotated[dict[str, Any] | None, Depends(get_idle)]
