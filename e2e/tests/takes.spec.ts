@@ -141,8 +141,13 @@ test("upload speech: progress, play on the audio clock, timeline, gamma, downloa
   await page.locator("#gamma").fill("-0.5");
   await expect(page.locator("#gamma-value")).toHaveText("-0.50");
   await page.locator("#rerun").click();
-  await expect.poll(async () => (await state(page)).takeId, { timeout: 180_000, intervals: [500] }).not.toBe(id);
-  const second = (await state(page)).takeId as string;
+  // While the new take streams the stage shows its motion, not yet the take (takeId null): wait for the finished one.
+  const finishedOther = async () => {
+    const t = (await state(page)).takeId;
+    return t && t !== id ? t : null;
+  };
+  await expect.poll(finishedOther, { timeout: 180_000, intervals: [500] }).not.toBeNull();
+  const second = (await finishedOther()) as string;
   await expect(page.locator("#gamma-auto")).toContainText("γ -0.50 (chosen)");
   const secondTake = await page.evaluate(async (tid) => (await fetch(`/api/takes/${tid}`)).json() as Promise<Record<string, unknown>>, second);
   expect(secondTake.gamma_requested).toBe(-0.5);
