@@ -124,13 +124,16 @@ export function stageStates(stage: StageName | null, finished: boolean): Record<
 
 export interface ProgressHandlers {
   onProgress(update: ProgressUpdate): void;
+  /** With it, the stream also carries `piece` events (`?pieces=true`, streamPlayer.ts): their data as sent. */
+  onPiece?(data: string): Promise<void>;
 }
 
 const finished = (t: Take) => t.status === "done" || t.status === "failed";
 
 /** Read one event stream; the final take, or null when the stream ended before its final event. */
-async function readStream(id: string, handlers: ProgressHandlers, signal: AbortSignal | undefined, fetchFn: typeof fetch): Promise<Take | null> {
-  const res = await fetchFn(takeUrl(id, "/events"), { headers: { Accept: "text/event-stream" }, ...(signal ? { signal } : {}) });
+export async function readStream(id: string, handlers: ProgressHandlers, signal: AbortSignal | undefined, fetchFn: typeof fetch): Promise<Take | null> {
+  const url = `${takeUrl(id, "/events")}${handlers.onPiece ? "?pieces=true" : ""}`;
+  const res = await fetchFn(url, { headers: { Accept: "text/event-stream" }, ...(signal ? { signal } : {}) });
   if (!res.ok) throw new ApiError(res.status, await errorMessage(res));
   if (!res.body) return null;
   const parser = new SseParser();
@@ -140,7 +143,9 @@ async function readStream(id: string, handlers: ProgressHandlers, signal: AbortS
       const { value, done } = await reader.read();
       if (done) return null;
       for (const ev of parser.push(value)) {
-        if (ev.event === "progress") {
+        if (ev.event === "piece" && handlers.onPiece) {
+          await handlers.onPiece(ev.data);
+        } else if (ev.event === "progress") {
           const p = parseProgress(ev.data);
           if (p) handlers.onProgress(p);
         } else if (ev.event === "done" || ev.event === "failed") {

@@ -12,12 +12,12 @@
  * the motion. It also starts so: the first pose as soon as the first piece is in, the speech
  * once `RESUME_S` of motion are. The finished take is then loaded as today (`SpeakPanel.show`), where it was.
  */
-import { ApiError, errorMessage } from "./api";
+import { ApiError } from "./api";
 import { parseMotion, type Motion, type Segment, type Word } from "./motionJson";
 import { filePlaying } from "./playing";
-import { SseParser, followTake, parseProgress, type ProgressUpdate } from "./progress";
+import { followTake, readStream, type ProgressUpdate } from "./progress";
 import { canonicalSkeleton } from "./skeleton";
-import { fetchTakeAudio, parseTake, takeUrl, type Take } from "./takesApi";
+import { fetchTakeAudio, type Take } from "./takesApi";
 import type { Viewer } from "./viewer";
 
 /** Wait when less motion than this is ahead of the playhead (s). */
@@ -205,32 +205,12 @@ export class TakeStream {
     this.stats.doneAt = performance.now();
   }
 
-  private async read(onProgress: (p: ProgressUpdate) => void, fetchFn: typeof fetch): Promise<Take | null> {
-    const res = await fetchFn(`${takeUrl(this.take.id, "/events")}?pieces=true`, { headers: { Accept: "text/event-stream" } });
-    if (!res.ok) throw new ApiError(res.status, await errorMessage(res));
-    if (!res.body) return null;
-    const parser = new SseParser();
-    const reader = res.body.pipeThrough(new TextDecoderStream()).getReader();
-    try {
-      for (;;) {
-        const { value, done } = await reader.read();
-        if (done) return null;
-        for (const ev of parser.push(value)) {
-          if (ev.event === "piece") {
-            const piece = parsePiece(ev.data);
-            if (piece) await this.onPiece(piece);
-          } else if (ev.event === "progress") {
-            const p = parseProgress(ev.data);
-            if (p) onProgress(p);
-          } else if (ev.event === "done" || ev.event === "failed") {
-            const take = parseTake(JSON.parse(ev.data));
-            if (take) return take;
-          }
-        }
-      }
-    } finally {
-      reader.releaseLock();
-    }
+  private read(onProgress: (p: ProgressUpdate) => void, fetchFn: typeof fetch): Promise<Take | null> {
+    const onPiece = async (data: string) => {
+      const piece = parsePiece(data);
+      if (piece) await this.onPiece(piece);
+    };
+    return readStream(this.take.id, { onProgress, onPiece }, undefined, fetchFn);
   }
 
   private async onPiece(piece: PieceDoc): Promise<void> {
