@@ -36,6 +36,7 @@ from gesticulate.motion.rotations import quat_to_6d, sixd_to_quat
 from gesticulate.paths import MODELS_DIR
 from gesticulate.skeleton import canonical_skeleton
 from gesticulate.text.encoder import EMBED_DIM
+from gesticulate.threads import single_threaded_blas
 
 DEFAULT_DIR = MODELS_DIR / "generator"
 # Frames over which the difference between a given frame and the sample there fades out beside it.
@@ -92,6 +93,8 @@ class Generator:
 
     @classmethod
     def load(cls, model_dir: Path = DEFAULT_DIR, threads: int = 1) -> Generator:
+        """The shipped model on ``threads`` onnxruntime threads; numpy's BLAS goes to one thread (``threads.py``)."""
+        single_threaded_blas()
         cfg = GeneratorConfig.load(model_dir / "config.json")
         denoise = onnx_denoiser(model_dir / "denoiser.onnx", threads)
         basis = MotionBasis.load(model_dir / "basis.npz") if cfg.basis_dims else None
