@@ -7,7 +7,7 @@ test.describe.configure({ timeout: 300_000 });
 
 test("kiosk: one button, record, autoplay, reset after idle", async ({ page }) => {
   const errors = collectErrors(page);
-  await page.goto("/?kiosk=1&idle=3&max=15&quality=high");
+  await page.goto("/?kiosk=1&mode=record&idle=3&max=15&quality=high");
   const button = page.locator("#kiosk-button");
   await expect(button).toBeVisible();
   // Nothing but the stage and the button.

@@ -1,6 +1,8 @@
 /**
- * Kiosk mode (`?kiosk=1`): full screen, one big button (tap to talk, tap to stop), the take
- * plays by itself, and the screen resets after a while without anyone touching it.
+ * Kiosk mode (`?kiosk=1`): full screen, one big button (tap to talk, tap to stop), and the
+ * screen resets after a while without anyone touching it. Live by default: the character
+ * moves with the visitor while they speak (livePanel.ts); `?mode=record` is the one-button
+ * record flow instead (speak, wait, then the take plays by itself).
  */
 
 export interface KioskOptions {
@@ -11,6 +13,8 @@ export interface KioskOptions {
   readonly maxRecordSeconds: number;
   /** Style prompt for every take (`?style=`). */
   readonly style: string;
+  /** Live mode (the default); false with `?mode=record`. */
+  readonly live: boolean;
 }
 
 function positive(v: string | null, fallback: number): number {
@@ -26,10 +30,11 @@ export function kioskOptions(search: string): KioskOptions {
     idleSeconds: positive(p.get("idle"), 45),
     maxRecordSeconds: positive(p.get("max"), 20),
     style: (p.get("style") ?? "").slice(0, 200),
+    live: p.get("mode") !== "record",
   };
 }
 
-export type KioskPhase = "ready" | "recording" | "working" | "playing" | "finished";
+export type KioskPhase = "ready" | "recording" | "working" | "playing" | "finished" | "connecting" | "live" | "stopping";
 
 /** The big button's text for each phase. */
 export const KIOSK_LABELS: Readonly<Record<KioskPhase, { title: string; hint: string }>> = {
@@ -38,6 +43,9 @@ export const KIOSK_LABELS: Readonly<Record<KioskPhase, { title: string; hint: st
   working: { title: "One moment", hint: "Making the gestures…" },
   playing: { title: "Playing", hint: "Tap to start over" },
   finished: { title: "Tap and speak", hint: "Try another sentence" },
+  connecting: { title: "One moment", hint: "Connecting…" },
+  live: { title: "Tap when done", hint: "Speak: I move with you" },
+  stopping: { title: "One moment", hint: "Saving…" },
 };
 
 /**

@@ -1,5 +1,11 @@
-/** Kiosk mode's screen: the one big button over the stage, its phases, the idle reset. */
+/**
+ * Kiosk mode's screen: the one big button over the stage, its phases, the idle reset. With a
+ * `LivePanel` the button runs a live session (the character moves while the visitor speaks,
+ * then back to idle); without, the record flow (record, wait, the take plays once).
+ */
 import { el } from "./dom";
+import type { LivePanel } from "./livePanel";
+import type { LiveState } from "./liveReport";
 import { IdleTimer, KIOSK_LABELS, type KioskOptions, type KioskPhase } from "./kiosk";
 import { playingTake } from "./playing";
 import { STAGE_LABELS } from "./progress";
@@ -27,7 +33,8 @@ export class KioskMode {
   constructor(
     private readonly viewer: Viewer,
     private readonly takes: SpeakPanel,
-    opts: KioskOptions,
+    private readonly opts: KioskOptions,
+    private readonly live: LivePanel | null = null,
   ) {
     this.idle = new IdleTimer(opts.idleSeconds * 1000);
     el<HTMLInputElement>("style").value = opts.style;
@@ -49,6 +56,10 @@ export class KioskMode {
     takes.audio.addEventListener("ended", () => {
       if (this.phase === "playing") this.set("finished");
     });
+    if (live) {
+      live.onState = (state, text) => this.liveState(state, text);
+      live.onWords = (words) => (this.ui.caption.textContent = words.slice(-12).map((w) => w.word).join(" "));
+    }
     window.setInterval(() => this.checkIdle(), 500);
     this.set("ready");
   }
@@ -64,7 +75,7 @@ export class KioskMode {
     ui.title.textContent = KIOSK_LABELS[phase].title;
     ui.hint.textContent = KIOSK_LABELS[phase].hint;
     ui.button.setAttribute("aria-label", KIOSK_LABELS[phase].title);
-    ui.button.disabled = phase === "working";
+    ui.button.disabled = phase === "working" || phase === "stopping";
     ui.bar.hidden = phase !== "working";
     if (phase === "working") ui.fill.style.width = "0%";
     // The reset countdown runs once the take has played.
@@ -76,6 +87,7 @@ export class KioskMode {
     this.idle.poke();
     // Full screen needs a user gesture: the first press gives one. Refusal (headless, iframe) is fine.
     if (!document.fullscreenElement) document.documentElement.requestFullscreen?.().catch(() => undefined);
+    if (this.live) return this.pressLive(this.live);
     if (this.phase === "recording") return this.takes.toggleRecording();
     if (this.phase === "working") return;
     this.reset();
@@ -84,6 +96,24 @@ export class KioskMode {
     await this.takes.toggleRecording();
     if (this.takes.current && playingTake(this.viewer.playing) === this.takes.current.id) this.set("playing");
     else this.set("ready");
+  }
+
+  private async pressLive(live: LivePanel): Promise<void> {
+    if (this.phase === "live" || this.phase === "connecting") return live.stop();
+    if (this.phase === "stopping") return;
+    this.reset();
+    await live.start({ openTake: false, maxSeconds: this.opts.maxRecordSeconds });
+  }
+
+  /** The live session's state as the kiosk's phase; a failure goes back to the start, saying why. */
+  private liveState(state: LiveState, text: string): void {
+    if (state === "connecting" || state === "live" || state === "stopping") return this.set(state);
+    if (state === "failed") {
+      this.set("ready");
+      this.ui.hint.textContent = text;
+      return;
+    }
+    this.set("finished");
   }
 
   private setCaption(): void {
@@ -118,6 +148,7 @@ export class KioskMode {
 
   /** Back to the start screen: nothing playing, rest pose. */
   private reset(): void {
+    this.live?.abort();
     this.takes.cancelRecording();
     this.takes.clear();
     this.viewer.unload();

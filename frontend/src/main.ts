@@ -8,6 +8,7 @@ import { el, errorText, messenger } from "./dom";
 import { kioskOptions } from "./kiosk";
 import { KioskMode } from "./kioskMode";
 import { LibraryPanel } from "./libraryPanel";
+import { LivePanel } from "./livePanel";
 import { SamplesPanel } from "./samplesPanel";
 import { canonicalSkeleton } from "./skeleton";
 import { playingLabel, playingSample, playingTake, playingUnit, samePlaying, type Playing } from "./playing";
@@ -43,10 +44,12 @@ takeList.onOpen = (id) => void speak.open(id);
 takeList.onDeleted = (id) => {
   if (speak.current?.id === id) speak.clear();
 };
-const kioskMode = kiosk.enabled ? new KioskMode(viewer, speak, kiosk) : null;
+const live = new LivePanel(viewer, speak, showMessage);
+const kioskMode = kiosk.enabled ? new KioskMode(viewer, speak, kiosk, kiosk.live ? live : null) : null;
 
 let shown: Playing | null = null;
 viewer.onFrame = (time, playing) => {
+  live.frame();
   timeline.update(time, playing);
   kioskMode?.frame(time);
   if (samePlaying(viewer.playing, shown)) return;
@@ -145,8 +148,10 @@ installTestHook({
       character: choiceLabel(characters.current),
       idle: viewer.idling,
       pixelRatio: viewer.stage.pixelRatio,
+      live: live.state,
     };
   },
+  live: () => live.report(),
   jointWorldPosition: (name) => viewer.mannequin.jointWorldPosition(name),
   samplePose: (t) => viewer.sampleAt(t),
   avatarJointWorldPosition: (name) => viewer.avatarJointWorldPosition(name),
@@ -185,5 +190,10 @@ async function init(): Promise<void> {
   void loadIdle();
   await samples.init();
   if (!kiosk.enabled) loadFromHash();
+  // `?live=1`: straight into live mode (the browser may want a click first: the status says so).
+  if (!kiosk.enabled && new URLSearchParams(location.search).get("live") === "1") {
+    showView("speak");
+    await live.start();
+  }
 }
 void init();

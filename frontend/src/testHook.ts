@@ -12,7 +12,12 @@
  *                               of that canonical joint (null for the capsules or without that bone).
  *   lookAt(name, distance)   -> the one call that changes the page: a camera close-up of a joint
  *                               (for pictures of the hands); false for an unknown joint.
+ *   live()                   -> the live session's figures (livePanel.ts `LiveReport`): its state,
+ *                               the loudness of what was sent with each 10 ms's capture time, and
+ *                               when each session frame was first on screen; null before one.
  */
+import type { LiveReport } from "./liveReport";
+
 export interface ViewerState {
   /** Animation time: the time of the pose on screen, seconds. */
   readonly time: number;
@@ -44,6 +49,8 @@ export interface ViewerState {
   readonly character: string;
   /** True while nothing is loaded and the idle loop plays. */
   readonly idle: boolean;
+  /** The live session's state ("connecting", "live", "stopping", "saved", "ended", "failed"), null before one. */
+  readonly live: string | null;
 }
 
 export interface GesticulateHook {
@@ -52,6 +59,7 @@ export interface GesticulateHook {
   samplePose(time: number): { root: number[]; quats: number[] } | null;
   avatarJointWorldPosition(name: string): [number, number, number] | null;
   lookAt(name: string, distance: number): boolean;
+  live(): LiveReport | null;
 }
 
 declare global {
