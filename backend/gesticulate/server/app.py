@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import os
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
@@ -21,8 +22,10 @@ from gesticulate.importers.catalog import find_takes
 from gesticulate.library.store import load_library
 from gesticulate.pipeline.idle import load_idle
 from gesticulate.server.limits import RateLimiter
+from gesticulate.server.live_process import LiveHost
 from gesticulate.server.models import ModelLoadError
 from gesticulate.server.routes import ROUTERS
+from gesticulate.server.routes import live as live_route
 from gesticulate.server.samples import MotionCache
 from gesticulate.server.settings import Settings
 from gesticulate.server.store import TakeStore
@@ -59,19 +62,23 @@ class CountedLifespan:
     Counted: a test client may run the lifespan of an app already running; only the last exit stops it.
     """
 
-    def __init__(self, pool: TakePool, store: TakeStore) -> None:
-        self._pool, self._store, self._entered = pool, store, 0
+    def __init__(self, pool: TakePool, store: TakeStore, live: LiveHost | None = None, preload: bool = False) -> None:
+        self._pool, self._store, self._live, self._preload, self._entered = pool, store, live, preload, 0
 
     @asynccontextmanager
     async def __call__(self, _: FastAPI) -> AsyncIterator[None]:
         self._entered += 1
         if self._entered == 1:
             self._pool.start()
+            if self._live is not None and self._preload:
+                self._live.start()
         try:
             yield
         finally:
             self._entered -= 1
             if self._entered == 0:
+                if self._live is not None:
+                    self._live.close()
                 self._pool.stop()
                 self._store.close()
 
@@ -85,13 +92,17 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     if failed:
         log.warning("%d take(s) were being made when the server last stopped; marked failed", failed)
     pool = TakePool(store, processes, settings.queue_size, settings.max_seconds)
+    # The live process (server/live_process.py) uses both cores' worth of threads: it orders its own work.
+    live = LiveHost(settings.models_dir, min(2, os.cpu_count() or 1), settings.live_config(), settings.live_sessions) \
+        if settings.live_sessions > 0 else None
 
     app = FastAPI(title="Gesticulate", version=__version__, description="Speech in, 3D gestures out.",
-                  lifespan=CountedLifespan(pool, store))
+                  lifespan=CountedLifespan(pool, store, live, settings.live_preload))
     # What the routes' dependencies (server.deps) read.
     app.state.settings = settings
     app.state.store = store
     app.state.pool = pool
+    app.state.live = live
     app.state.limiter = RateLimiter(settings.rate_limit, settings.rate_window_s)
     app.state.samples = {t.id: t for t in find_takes(settings.data_root)}
     app.state.motion_cache = MotionCache(settings.motion_cache_size)
@@ -105,7 +116,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                            allow_headers=["*"], expose_headers=["Retry-After"])
     app.add_exception_handler(RequestValidationError, invalid_request)  # type: ignore[arg-type]
     app.add_exception_handler(Exception, internal_error)
-    for router in ROUTERS:
+    for router in (*ROUTERS, live_route.router):
         app.include_router(router)
     _mount_frontend(app, settings.frontend_dist)
     return app

@@ -9,10 +9,12 @@ from __future__ import annotations
 from typing import Annotated, Any
 
 from fastapi import Depends, Request
+from starlette.requests import HTTPConnection
 
 from gesticulate.importers.catalog import Take as Sample
 from gesticulate.library.store import GestureLibrary
 from gesticulate.server.limits import RateLimiter
+from gesticulate.server.live_process import LiveHost
 from gesticulate.server.samples import MotionCache
 from gesticulate.server.settings import Settings
 from gesticulate.server.store import TakeStore
@@ -59,6 +61,22 @@ def get_idle(request: Request) -> dict[str, Any] | None:
     return idle
 
 
+# The live WebSocket's: a WebSocket is an HTTPConnection, not a Request.
+def get_live(connection: HTTPConnection) -> LiveHost | None:
+    live: LiveHost | None = connection.app.state.live
+    return live
+
+
+def get_live_settings(connection: HTTPConnection) -> Settings:
+    settings: Settings = connection.app.state.settings
+    return settings
+
+
+def get_live_store(connection: HTTPConnection) -> TakeStore:
+    store: TakeStore = connection.app.state.store
+    return store
+
+
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 StoreDep = Annotated[TakeStore, Depends(get_store)]
 PoolDep = Annotated[TakePool, Depends(get_pool)]
@@ -67,3 +85,6 @@ SamplesDep = Annotated[dict[str, Sample], Depends(get_samples)]
 MotionCacheDep = Annotated[MotionCache, Depends(get_motion_cache)]
 LibraryDep = Annotated[GestureLibrary | None, Depends(get_library)]
 IdleDep = Annotated[dict[str, Any] | None, Depends(get_idle)]
+LiveDep = Annotated[LiveHost | None, Depends(get_live)]
+LiveSettingsDep = Annotated[Settings, Depends(get_live_settings)]
+LiveStoreDep = Annotated[TakeStore, Depends(get_live_store)]

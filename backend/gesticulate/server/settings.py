@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from gesticulate.paths import FRONTEND_DIST, MODELS_DIR, default_data_root
+from gesticulate.pipeline.live import LiveConfig
 
 
 def default_home(environ: Mapping[str, str] | None = None) -> Path:
@@ -43,6 +44,13 @@ class Settings:
     # New takes per client address and window; 0 turns the limit off.
     rate_limit: int = field(default=0, metadata={"env": "GESTICULATE_RATE_LIMIT"})
     rate_window_s: float = field(default=60.0, metadata={"env": "GESTICULATE_RATE_WINDOW"})
+    # Live mode (docs/LIVE.md): sessions at once (0 turns it off), each one's length, the motion's delay behind the
+    # voice and DDIM steps; the live process loads its models at the first session unless preloaded.
+    live_sessions: int = field(default=4, metadata={"env": "GESTICULATE_LIVE_SESSIONS"})
+    live_max_seconds: float = field(default=LiveConfig.max_seconds, metadata={"env": "GESTICULATE_LIVE_MAX_SECONDS"})
+    live_delay_s: float = field(default=LiveConfig.delay_s, metadata={"env": "GESTICULATE_LIVE_DELAY"})
+    live_steps: int = field(default=LiveConfig.steps, metadata={"env": "GESTICULATE_LIVE_STEPS"})
+    live_preload: bool = field(default=False, metadata={"env": "GESTICULATE_LIVE_PRELOAD"})
 
     def __post_init__(self) -> None:
         if self.workers < 1:
@@ -51,6 +59,12 @@ class Settings:
             raise ValueError("queue_size must be >= 0, max_upload_bytes and max_seconds > 0")
         if self.rate_limit < 0 or self.rate_window_s <= 0:
             raise ValueError("rate_limit must be >= 0 and rate_window_s > 0")
+        if self.live_sessions < 0:
+            raise ValueError(f"live_sessions must be >= 0, got {self.live_sessions}")
+        self.live_config()  # checks the live settings
+
+    def live_config(self) -> LiveConfig:
+        return LiveConfig(delay_s=self.live_delay_s, steps=self.live_steps, max_seconds=self.live_max_seconds)
 
     @property
     def onnx_threads(self) -> int:
@@ -75,6 +89,10 @@ class Settings:
 
 def _parse(text: str, default: object, name: str) -> object:
     try:
+        if isinstance(default, bool):
+            if text.strip().lower() not in ("0", "1", "true", "false", "yes", "no"):
+                raise ValueError(text)
+            return text.strip().lower() in ("1", "true", "yes")
         if isinstance(default, Path):
             return Path(text)
         if isinstance(default, tuple):
