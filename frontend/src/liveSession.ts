@@ -23,8 +23,8 @@ import { AUDIO_CONSTRAINTS } from "./recorder";
 export const ENVELOPE_BLOCK = LIVE_SAMPLE_RATE / 100;
 /** How long the page waits for the server to finish after `stop` (s). */
 const STOP_TIMEOUT_S = 60;
-/** How long the page waits for `ready` after the socket opened (s). */
-const READY_TIMEOUT_S = 20;
+/** How long the page waits for `ready` (the server loads its models at its first session) (s). */
+const READY_TIMEOUT_S = 40;
 /** Loudness values kept (an hour of 10 ms blocks; then no more are kept). */
 const ENVELOPE_MAX = 360_000;
 
@@ -156,15 +156,13 @@ export class LiveSession {
     const ws = new WebSocket(this.url);
     ws.binaryType = "arraybuffer";
     this.ws = ws;
-    ws.onopen = () => {
-      ws.send(startMessage(this.opts));
-      this.timer = window.setTimeout(() => {
-        if (this.readyAt === null) {
-          ws.close(1000);
-          this.finish({ text: `The server did not start the live session within ${READY_TIMEOUT_S} s.`, kind: "error" });
-        }
-      }, READY_TIMEOUT_S * 1000);
-    };
+    ws.onopen = () => ws.send(startMessage(this.opts));
+    // A socket that never opens (a proxy that does not pass WebSockets) must not leave the person waiting.
+    this.timer = window.setTimeout(() => {
+      if (this.readyAt !== null) return;
+      ws.close(1000);
+      this.finish({ text: `The server did not start the live session within ${READY_TIMEOUT_S} s.`, kind: "error" });
+    }, READY_TIMEOUT_S * 1000);
     ws.onmessage = (ev: MessageEvent) => {
       if (typeof ev.data === "string") this.onMessage(ev.data);
     };
