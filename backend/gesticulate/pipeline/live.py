@@ -73,14 +73,15 @@ class LiveConfig:
 
     delay_s: float = 1.3  # the character moves this far behind the voice (the page's playback delay)
     steps: int = 8  # DDIM steps per draw (the batch takes use the model's 20; measured in docs/LIVE.md)
-    min_hop_frames: int = 9  # a draw keeps at least this many new frames (0.3 s): fewer draws, each cheaper per frame
+    min_hop_frames: int = 15  # a draw keeps at least this many new frames (0.5 s): a draw costs the same for 1 or 110
     lookahead_s: float = 0.08  # audio a frame's features need after it (librosa's centred 1024-sample frames)
     context_s: float = 1.0  # audio analysed before the first new frame (as audio.features.PAD_S)
     norm_s: float = 30.0  # features are standardised over this much of the latest speech
     vad_context_s: float = 2.0  # audio voice activity is judged on before the new frames
-    asr_window_s: float = 12.0  # the longest stretch one recognition pass reads (older unheard speech is skipped)
-    asr_min_new_s: float = 1.0  # a pass waits for at least this much audio after the last one
-    asr_tail_s: float = 0.6  # words ending this close to the end of a pass are heard again by the next one
+    # Whisper reads 30 s whatever it is given, so a pass costs about the same for 1 s or 20 s (~1.5 s of a core).
+    asr_window_s: float = 20.0  # the longest stretch one pass reads (older unheard speech is skipped)
+    asr_min_new_s: float = 1.5  # a pass waits for at least this much audio after the last one
+    asr_tail_s: float = 0.6  # words ending this close to the end of a pass are heard again, unless the end is silent
     history_s: float = 4.0  # motion kept behind the drawing frontier (seeds, pause settling)
     max_seconds: float = 600.0
 
@@ -236,9 +237,22 @@ class LiveSession:
             return math.inf
         return self.started + self.drawn_to / FPS + self.config.delay_s
 
-    def can_draw(self) -> bool:
+    def can_draw(self, lead_s: float = math.inf) -> bool:
+        """Whether to draw now: at least ``min_hop_frames`` are ready (any, once stopped) and the next frame is due on
+        its way within ``lead_s`` (or a whole window's worth is ready). Drawing as late as that leaves the recogniser
+        the most time to find units, and makes each draw keep the most frames (a draw costs the same for 1 or 110)."""
         ready = self.ready_frames()
-        return ready > self.drawn_to and (self.stopping or ready - self.drawn_to >= self.config.min_hop_frames)
+        new = ready - self.drawn_to
+        if new <= 0:
+            return False
+        if self.stopping:
+            return True
+        if new < self.config.min_hop_frames:
+            return False
+        return new >= self.window - self.seed_frames or time.monotonic() >= self.deadline() - lead_s
+
+    def can_analyse(self) -> bool:
+        return self.ready_frames() - self.raw.total >= self.config.min_hop_frames
 
     # --- drawing (the drawing thread) -------------------------------------------------------------------------------
 
@@ -253,8 +267,9 @@ class LiveSession:
         with self.lock:
             self.drawing_to = stop
             clips = [c for c in self.clips if c.stop > g]
-        raw, speaking = self._features(stop)
-        cond = self._conditions(g, stop, raw, speaking)
+        self.analyse()
+        cond = self._conditions(g)
+        t1 = time.perf_counter()
         gen = self.synth.generator
         w, s = self.window, self.seed_frames
         lo = g - s
@@ -267,6 +282,7 @@ class LiveSession:
         mask = mask_all[lo - base : lo - base + w].copy()
         known[:s], mask[:s] = self.tail, True
         win = gen.sample_window(known, mask, cond, 0, self.config.steps, self.rng)
+        t2 = time.perf_counter()
         self.tail = win[stop - lo - s : stop - lo].copy()
         timeline = np.zeros((end - base, gen.feature_dim), np.float32)
         timeline[lo - base + s : lo - base + w] = win[s:]
@@ -277,20 +293,23 @@ class LiveSession:
             timeline = crossfade_seams(leaned, adopt_generated(turned, leaned, self.channels))
         new = timeline[g - base : stop - base]
         fixed = held_mask(local, end - base)[g - base : stop - base]
-        motion = self._settled(g, new, speaking[-(stop - g) :], fixed)
+        motion = self._settled(g, new, self._speaking(g, stop), fixed)
         with self.lock:
             self.drawn_to = stop
             self.clips = [c for c in self.clips if c.stop > stop]
             if self.writer is not None:
                 self.writer.motion(motion)
+        for stage, seconds in (("features", t1 - t0), ("sample", t2 - t1), ("join", time.perf_counter() - t2)):
+            self.timings[stage] = self.timings.get(stage, 0.0) + seconds
         self.timings["draws"] = self.timings.get("draws", 0) + 1
-        self.timings["draw_s"] = self.timings.get("draw_s", 0.0) + time.perf_counter() - t0
         return Drawn(g, motion)
 
-    def _features(self, stop: int) -> tuple[Array, NDArray[np.bool_]]:
-        """Raw speech features of the held frames up to ``stop`` (the new ones analysed now) and where someone speaks."""
+    def analyse(self) -> None:
+        """Speech features and voice activity of every frame ready (ahead of the drawing: units are retrieved on them)."""
         cfg = self.config
-        have = self.raw.total
+        have, stop = self.raw.total, self.ready_frames()
+        if stop <= have:
+            return
         with self.lock:
             a = max(int((have / FPS - cfg.context_s) * RATE), self.audio.start, 0)
             a = -(-a // _ALIGN) * _ALIGN  # a session fallen behind its ring skips what it lost
@@ -304,9 +323,8 @@ class LiveSession:
             lost = np.zeros((max(0, first - have), FEATURE_DIM), np.float32)
             new = np.concatenate([lost, feats[max(0, have - first) :]])
             self._hear_voice(a, y, (stop - have) / FPS)
-        self.raw.append(new)
-        lo = self.raw.start
-        return self.raw.get(lo, stop), self._speaking(lo, stop)
+        with self.lock:
+            self.raw.append(new)
 
     def _hear_voice(self, a: int, y: NDArray, new_s: float) -> None:
         """Voice activity over the end of the piece (``vad_context_s`` before its new frames), merged into ``spans``."""
@@ -328,17 +346,20 @@ class LiveSession:
         spans = [Word("", s0 - lo / FPS, s1 - lo / FPS) for s0, s1 in self.spans]
         return speech_frames(spans, stop - lo, FPS)
 
-    def _conditions(self, g: int, stop: int, raw: Array, speaking: NDArray[np.bool_]) -> Conditions:
-        """The window's conditions: frame ``i`` is session frame ``g - seed + i``; after ``stop`` the pause value."""
+    def _conditions(self, g: int) -> Conditions:
+        """The window's conditions: frame ``i`` is session frame ``g - seed + i``; the pause value after what is heard."""
         w, s = self.window, self.seed_frames
         lo = g - s
-        first = stop - len(raw)  # session frame of raw[0]
-        held = hold_pauses(normalize(raw), speaking) if len(raw) else np.zeros((0, 44), np.float32)
-        quiet = held[~speaking].mean(axis=0) if (~speaking).any() else np.zeros(held.shape[1], np.float32)
+        first, last = self.raw.start, self.raw.total
+        raw = self.raw.get(first, last)
+        speaking = self._speaking(first, last)
+        held = hold_pauses(normalize(raw), speaking) if len(raw) else np.zeros((0, FEATURE_DIM), np.float32)
+        quiet = held[~speaking].mean(axis=0) if (~speaking).any() else np.zeros(FEATURE_DIM, np.float32)
         audio = np.repeat(quiet[None], w, axis=0).astype(np.float32)
-        audio[: max(0, first - lo)] = 0.0  # before the session (the first window's seed): as Conditions.delayed pads
-        a = max(lo, first)
-        audio[a - lo : stop - lo] = held[a - first : stop - first]
+        audio[: max(0, min(w, first - lo))] = 0.0  # before the session (the first window's seed): as Conditions.delayed
+        a, b = max(lo, first), min(lo + w, last)
+        if b > a:
+            audio[a - lo : b - lo] = held[a - first : b - first]
         with self.lock:
             words = [Word(x.text, x.start - lo / FPS, x.end - lo / FPS) for x in self.words if x.end > lo / FPS]
         text = frame_text_features(words, w, FPS, self.synth.encoder) if words else None
@@ -391,7 +412,8 @@ class LiveSession:
         heard = self.synth.recognizer.recognize_chunk(y, RATE, start / RATE, known)
         after = known[-1].end if known else 0.0
         heard = [w for w in heard if normalize_word(w.text) and w.start >= after - 0.05]
-        settle_at = end / RATE - (0.0 if final else cfg.asr_tail_s)
+        silent_end = not any(s1 > end / RATE - cfg.asr_tail_s for _, s1 in self.spans)
+        settle_at = end / RATE - (0.0 if final or silent_end else cfg.asr_tail_s)
         new = [w for w in heard if w.end <= settle_at]
         if final:
             settled = end
@@ -466,6 +488,8 @@ class LiveSession:
 
 # --- every session of a process: one drawing thread, one recognition thread -------------------------------------------
 
+# A draw starts at least this long before its first frame is due, beside the draws of the other sessions before it.
+DRAW_MARGIN_S = 0.35
 Emit = Callable[[str, str, dict[str, Any]], None]  # session id, kind ("frames", "words", "segments", "end"), message
 Save = Callable[["LiveSession"], dict[str, Any]]  # writes a finished session's take; the ``end`` message's fields
 
@@ -485,6 +509,7 @@ class LiveEngine:
         self._saving: list[tuple[str, LiveSession]] = []
         self._cond = threading.Condition()
         self._closed = False
+        self._draw_s = 0.25  # a draw's recent seconds (a moving average), for how early draws start
         self._threads = [threading.Thread(target=self._guard, args=(fn,), name=name, daemon=True)
                          for name, fn in (("live-draw", self._draw_loop), ("live-hear", self._hear_loop),
                                           ("live-save", self._save_loop))]
@@ -550,18 +575,34 @@ class LiveEngine:
             for sid in ids:
                 self.emit(sid, "end", {"saved": False, "error": "the live engine failed (see the server log)"})
 
+    def _lead_s(self) -> float:
+        """How long before its deadline a session's next draw starts: the draws of every session may come first."""
+        with self._cond:
+            n = len(self._sessions)
+        return DRAW_MARGIN_S + n * self._draw_s
+
     def _draw_loop(self) -> None:
         while True:
+            lead = self._lead_s()
             with self._cond:
-                ready: list[tuple[bool, float, str, LiveSession]] = []
-                while not self._closed and not ready:
-                    ready = [(not s.stopping, s.deadline(), sid, s) for sid, s in self._sessions.items() if s.can_draw()]
-                    if not ready:
-                        self._cond.wait(timeout=0.05)
+                work: list[tuple[int, float, str, LiveSession]] = []
+                while not self._closed and not work:
+                    for sid, s in self._sessions.items():
+                        if s.can_draw(lead):
+                            work.append((0 if s.stopping else 1, s.deadline(), sid, s))
+                        elif s.can_analyse():
+                            work.append((2, s.deadline(), sid, s))
+                    if not work:
+                        self._cond.wait(timeout=0.02)
                 if self._closed:
                     return
-                _, _, sid, session = min(ready, key=lambda r: (r[0], r[1]))
+                rank, _, sid, session = min(work, key=lambda r: (r[0], r[1]))
+            if rank == 2:
+                session.analyse()
+                continue
+            t0 = time.perf_counter()
             drawn = session.draw()
+            self._draw_s = 0.8 * self._draw_s + 0.2 * (time.perf_counter() - t0)
             if drawn is not None and self._heard(sid):
                 self.emit(sid, "frames", {"start": drawn.start, "frames": drawn.frames()})
             self._maybe_save(sid, session)

@@ -41,11 +41,14 @@ from gesticulate.constants import FPS
 from gesticulate.formats.bvh import format_bvh
 from gesticulate.formats.motion_json import motion_to_json
 from gesticulate.motion.motion import Motion
+from gesticulate.pipeline import Synthesizer
 from gesticulate.pipeline.live import RATE, LiveConfig, LiveEngine, LiveRequest, LiveSession, message_text
 from gesticulate.server.models import ModelLoadError, load_synthesizer, warm_up
 from gesticulate.server.store import AUDIO_FILE, write_take_files
 from gesticulate.server.synth_process import _die_with_parent
 from gesticulate.skeleton import canonical_skeleton
+from gesticulate.transcript.asr_model import AsrModelError
+from gesticulate.transcript.engines import AsrConfig
 
 log = logging.getLogger("gesticulate.server")
 HEADER = struct.Struct("<IBI")
@@ -151,6 +154,15 @@ def save_take(session: LiveSession) -> dict[str, Any]:
 
 # --- inside the live process ------------------------------------------------------------------------------------------
 
+def _load(models_dir: Path, threads: int) -> Synthesizer:
+    """The models, the recogniser on one thread: it runs beside the drawing, which has deadlines and gets the rest."""
+    try:
+        return Synthesizer.load(models_dir, threads=threads, asr=AsrConfig.from_env(threads=1))
+    except AsrModelError as err:
+        raise ModelLoadError(str(err)) from None
+    except Exception:
+        return load_synthesizer(models_dir, threads)  # raises ModelLoadError naming the file at fault
+
 def main(argv: list[str]) -> int:
     models_dir, threads, parent = Path(argv[0]), int(argv[1]), int(argv[2])
     config = LiveConfig(**json.loads(argv[3]))
@@ -165,7 +177,7 @@ def main(argv: list[str]) -> int:
             write_record(out, kind, session, payload)
 
     try:
-        synth = load_synthesizer(models_dir, threads)
+        synth = _load(models_dir, threads)
         warm_up(synth, models_dir)
     except ModelLoadError as err:
         send(FAILED, 0, json.dumps({"message": str(err)}).encode())
