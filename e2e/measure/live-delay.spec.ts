@@ -83,7 +83,7 @@ function figures(r: LiveReport, saved: boolean) {
   const d = delays(r);
   const f = r.frames;
   return {
-    session: r.session, delaySeconds: r.delaySeconds, spokeS: r.samplesSent / 16000, saved,
+    session: r.session, delaySeconds: r.delaySeconds, spokeS: r.samplesSent / 16000, saved, words: r.words.length,
     framesReceived: f?.received ?? 0, framesLate: f?.late ?? 0, framesEarly: f?.early ?? 0, heldRenders: f?.heldRenders ?? 0,
     firstFrameAfterReadyS: r.readyAt !== null && f && f.firstShownAt.length ? ((f.firstShownAt[0] as number) - r.readyAt) / 1000 : null,
     delay: d.summary, delays: d.values.map((v) => Number(v.toFixed(4))),

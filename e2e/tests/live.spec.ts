@@ -78,6 +78,32 @@ test("live: speak, the character moves with the voice, stop, the take is in the 
   expect(errors).toEqual([]);
 });
 
+test("kiosk: live by default, the character moves while the visitor speaks, then back to idle", async ({ page }) => {
+  const errors = await openViewer(page, "/?kiosk=1&idle=2&max=30");
+  await expect.poll(async () => (await state(page)).kiosk).toBe("ready");
+  await page.locator("#kiosk-button").click();
+  await expect.poll(async () => (await state(page)).kiosk, { timeout: 30_000 }).toBe("live");
+  await expect(page.locator("#kiosk-title")).toHaveText("Tap when done");
+  await expect.poll(async () => (await live(page))?.frames?.shown ?? -1, { timeout: 30_000, intervals: [250] }).toBeGreaterThan(15);
+  expect((await state(page)).idle).toBe(false);
+  await page.screenshot({ path: test.info().outputPath("kiosk-live.png") });
+  await page.locator("#kiosk-button").click();
+  // Saved, not replayed: the visitor saw it live; then the idle reset.
+  await expect.poll(async () => (await state(page)).kiosk, { timeout: 60_000 }).toBe("finished");
+  expect((await live(page))?.state).toBe("saved");
+  await expect.poll(async () => (await state(page)).kiosk, { timeout: 15_000 }).toBe("ready");
+  expect((await state(page)).idle).toBe(true);
+  expect(errors).toEqual([]);
+});
+
+test("?live=1 goes live without a click", async ({ page }) => {
+  await openViewer(page, "/?live=1");
+  await expect.poll(async () => (await state(page)).live, { timeout: 30_000 }).toBe("live");
+  await expect.poll(async () => (await live(page))?.samplesSent ?? 0, { timeout: 10_000 }).toBeGreaterThan(8000);
+  await page.locator("#live").click();
+  await expect.poll(async () => (await state(page)).live, { timeout: 60_000 }).toBe("saved");
+});
+
 test("a refused microphone: says so, and live mode can be tried again", async () => {
   // A browser of its own without the fake prompt's "allow": headless Chromium then refuses the microphone.
   const browser = await chromium.launch({ executablePath: process.env.CHROMIUM_PATH ?? "/usr/bin/chromium", args: chromiumArgs.filter((a) => a !== "--use-fake-ui-for-media-stream") });
