@@ -4,8 +4,7 @@ Usage:
   python benchmarks/bench_asr.py [--only beat2 espeak] [--voices V ...] [--sentences N] [--asr-model DIR] [--json out.json]
 
 Part "beat2": the BEAT2 take (64 s of conversational English) against its TextGrid (199 words):
-  whisper            the default recogniser (Whisper base, int8, greedy, Silero VAD)
-  whisper beam 5     the same with beam search
+  whisper            Whisper base (int8, Silero VAD) greedy, with beams of 3 and 5 (the default marked)
   whisper + align    Whisper's words, timed by forced alignment (pocketsphinx) instead of Whisper
   pocketsphinx       the old recogniser (VAD chunks, its default worker processes)
   align, true text   forced alignment of the TextGrid's own text: the transcript-given path
@@ -49,6 +48,8 @@ from gesticulate.transcript.words import Word, normalize_text
 SENTENCES = Path(__file__).parent / "data" / "asr_sentences.txt"
 # Not among the library's voices (library/speech.py); the first is the voice of `gesticulate eval synthesis`.
 VOICES = ("en-gb-scotland+m2", "en-us+m2")
+BEAMS = (1, 3, 5)  # greedy and two beams, from the one loaded model
+DEFAULT_MARK = " (default)"
 PER_TAKE, PAUSE_S, SPEED = 10, 0.6, 160
 
 
@@ -106,16 +107,17 @@ def beat2(whisper: WhisperRecognizer, data_root: Path) -> tuple[list[Row], float
     reference = read_textgrid(beat2_take(data_root, ".TextGrid"))
     x, rate, dur = audio.samples, audio.sample_rate, audio.duration
     rows = []
-    heard, wall, cpu = timed(lambda: whisper.recognize(x, rate))
-    rows.append(scored("beat2", f"{whisper.model_dir.name}, greedy", reference, heard, wall, cpu, dur))
-    beam = whisper.configured(beam_size=5)
-    words, wall, cpu = timed(lambda: beam.recognize(x, rate))
-    rows.append(scored("beat2", f"{whisper.model_dir.name}, beam 5", reference, words, wall, cpu, dur))
+    heard: list[Word] = []
+    for name, recognizer in whisper_systems(whisper):
+        words, wall, cpu = timed(lambda recognizer=recognizer: recognizer.recognize(x, rate))
+        rows.append(scored("beat2", name, reference, words, wall, cpu, dur))
+        heard = words if recognizer.config == whisper.config else heard
     peak = peak_rss_mb()
     text = " ".join(w.text for w in heard)
     words, wall2, cpu2 = timed(lambda: align(x, rate, text))
-    rows.append(scored("beat2", f"{whisper.model_dir.name} greedy + align() for the times", reference, words,
-                       rows[0].wall_s + wall2, rows[0].cpu_s + cpu2, dur))
+    default = next(r for r in rows if r.system.endswith(DEFAULT_MARK))
+    rows.append(scored("beat2", f"{whisper.model_dir.name} default + align() for the times", reference, words,
+                       default.wall_s + wall2, default.cpu_s + cpu2, dur))
     sphinx = PocketsphinxRecognizer(RecognizerConfig())
     words, wall, cpu = timed(lambda: sphinx.recognize(x, rate))
     rows.append(scored("beat2", f"pocketsphinx, {RecognizerConfig().worker_count()} worker processes", reference, words,
@@ -124,9 +126,18 @@ def beat2(whisper: WhisperRecognizer, data_root: Path) -> tuple[list[Row], float
     words, wall, cpu = timed(lambda: align(x, rate, true_text))
     rows.append(scored("beat2", "transcript given: align() (pocketsphinx)", reference, words, wall, cpu, dur, given_text=True))
     # Whisper's own times on the given text: the words it matched keep its times (score_words's matches).
-    rows.append(scored("beat2", "transcript given: Whisper's times (matched words)", reference, heard, rows[0].wall_s,
-                       rows[0].cpu_s, dur, given_text=True))
+    rows.append(scored("beat2", "transcript given: Whisper's times (matched words)", reference, heard, default.wall_s,
+                       default.cpu_s, dur, given_text=True))
     return rows, peak
+
+
+def whisper_systems(whisper: WhisperRecognizer) -> list[tuple[str, WhisperRecognizer]]:
+    """Greedy and beams of 3 and 5 from the one loaded model; the configured default's name ends in DEFAULT_MARK."""
+    out = []
+    for beam in BEAMS:
+        name = f"{whisper.model_dir.name}, " + ("greedy" if beam == 1 else f"beam {beam}")
+        out.append((name + (DEFAULT_MARK if beam == whisper.config.beam_size else ""), whisper.configured(beam_size=beam)))
+    return out
 
 
 def say(text: str, voice: str) -> np.ndarray:
@@ -149,10 +160,9 @@ def espeak(whisper: WhisperRecognizer, sentences: list[str], voice: str) -> list
     audio_s = sum(len(x) for x, _ in takes) / DEFAULT_SAMPLE_RATE
     reference = [w for _, ref in takes for w in ref]
     systems: list[tuple[str, Callable[[np.ndarray], list[Word]]]] = [
-        (f"{whisper.model_dir.name}, greedy", lambda x: whisper.recognize(x, DEFAULT_SAMPLE_RATE)),
-        (f"{whisper.model_dir.name}, beam 5", lambda x: whisper.configured(beam_size=5).recognize(x, DEFAULT_SAMPLE_RATE)),
-        ("pocketsphinx", lambda x: PocketsphinxRecognizer().recognize(x, DEFAULT_SAMPLE_RATE)),
+        (name, lambda x, r=recognizer: r.recognize(x, DEFAULT_SAMPLE_RATE)) for name, recognizer in whisper_systems(whisper)
     ]
+    systems.append(("pocketsphinx", lambda x: PocketsphinxRecognizer().recognize(x, DEFAULT_SAMPLE_RATE)))
     rows = []
     for name, run in systems:
         # Takes are scored one after another as one long reference: no take's words can match another's.
@@ -186,7 +196,7 @@ def main() -> None:
     parser.add_argument("--only", nargs="*", choices=("beat2", "espeak"), default=("beat2", "espeak"))
     parser.add_argument("--voices", nargs="*", default=list(VOICES))
     parser.add_argument("--sentences", type=int, default=0, help="the first N sentences only (0: all)")
-    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--threads", type=int, default=1, help="Whisper's CPU threads (the runtime uses one)")
     parser.add_argument("--asr-model", type=Path, help="another faster-whisper folder for the Whisper rows")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()

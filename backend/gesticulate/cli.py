@@ -6,6 +6,7 @@ import argparse
 import json
 import os
 import sys
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -42,10 +43,12 @@ def _cmd_serve(args: argparse.Namespace) -> int:
 
 
 def _cmd_synth(args: argparse.Namespace) -> int:
+    from gesticulate.audio.decode import decode_audio
     from gesticulate.formats.bvh import write_bvh
     from gesticulate.importers.detect import import_motion
     from gesticulate.pipeline import SynthesisRequest, Synthesizer
     from gesticulate.pipeline.progress import TerminalProgress
+    from gesticulate.pipeline.stream import synthesize_streamed
 
     speech = Path(args.speech)
     if not speech.is_file():
@@ -55,13 +58,17 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     synthesizer = Synthesizer.load(threads=args.threads, asr=_asr(args))
     bar = TerminalProgress()
     try:
-        result = synthesizer.synthesize_file(speech, request, bar, max_seconds=args.max_seconds)
+        # Made as the server makes takes: front to back, recognition overlapping the drawing (one core each).
+        t0 = time.perf_counter()
+        audio = decode_audio(speech, max_seconds=args.max_seconds)
+        result = synthesize_streamed(synthesizer, audio, request, lambda piece: None, bar,
+                                     {"decode": time.perf_counter() - t0})
     finally:
         bar.close()
     write_bvh(args.output, result.motion)
     if args.json:
         Path(args.json).write_text(json.dumps(result.document()))
-    took = sum(result.timings.values())
+    took = result.timings["decode"] + result.timings["stream"]
     gamma = "none (no style)" if result.gamma is None else f"{result.gamma:.3f}"
     print(f"{args.speech}: {result.audio.duration:.2f} s of speech, {len(result.words)} words, "
           f"{len(result.placements)} retrieved gestures, gamma {gamma} -> {args.output} "

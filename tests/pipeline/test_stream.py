@@ -20,7 +20,7 @@ from gesticulate.pipeline import SynthesisError, SynthesisRequest, SynthesisResu
 from gesticulate.pipeline.compose import place_clips
 from gesticulate.pipeline.conditions import speech_frames
 from gesticulate.pipeline.pauses import rest_weights
-from gesticulate.pipeline.stream import LEAD_S, LEAD_SLACK, SETTLE_MARGIN, Piece, _joined, stream_chunks, synthesize_streamed
+from gesticulate.pipeline.stream import LEAD_SLACK, SETTLE_MARGIN, Piece, _joined, stream_chunks, synthesize_streamed
 from gesticulate.transcript.vad import Chunk, plan_chunks
 
 from .conftest import espeak
@@ -101,7 +101,8 @@ def test_the_first_chunk_is_cut_short_the_rest_are_the_batch_chunks(long_speech:
     lead = 4.0  # the take is one 12 s chunk: shorter than the default lead
     chunks = stream_chunks(long_speech.samples, long_speech.sample_rate, lead)
     rate = long_speech.sample_rate
-    assert stream_chunks(long_speech.samples, rate) == batch and (batch[0].end - batch[0].start) / rate < LEAD_S * LEAD_SLACK
+    whole = (batch[0].end - batch[0].start) / rate + 1.0  # a lead the first chunk fits in: nothing is cut
+    assert stream_chunks(long_speech.samples, rate, whole) == batch
     assert chunks[0].start == batch[0].start and chunks[-1].end == batch[-1].end
     assert (chunks[0].end - chunks[0].start) / rate <= lead * LEAD_SLACK < (batch[0].end - batch[0].start) / rate
     assert chunks[2:] == batch[1:] and chunks[1].end == batch[0].end == chunks[1].end and chunks[0].end == chunks[1].start

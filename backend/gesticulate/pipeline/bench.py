@@ -1,7 +1,9 @@
 """``gesticulate bench``: the pipeline end to end on real speech, each case in a fresh process.
 
-Cases: the speech with recognition, the speech with its transcript given (forced alignment),
-and a long input made by repeating the speech (scaling, memory). Each runs in its own Python
+Cases: the speech with recognition (the batch run, ``Synthesizer.synthesize``, and the streamed
+run the server makes, ``pipeline.stream``, where recognition overlaps drawing), the speech with
+its transcript given (forced alignment), and a long input made by repeating the speech (scaling,
+memory). Each runs in its own Python
 process so that its peak memory (its own and its recogniser workers') is its alone; the
 models are loaded before the clock starts, as a server has them loaded ("warm"). The cold
 case is what a user of the command line waits for: `gesticulate synth` in a fresh process,
@@ -38,16 +40,24 @@ def _write_wav(path: Path, samples: np.ndarray, rate: int) -> None:
         w.writeframes(pcm.tobytes())
 
 
-def run_case(speech: Path, transcript: str | None, threads: int) -> dict[str, Any]:
-    """One synthesis, timed; runs in the calling process."""
+def run_case(speech: Path, transcript: str | None, threads: int, streamed: bool = False) -> dict[str, Any]:
+    """One synthesis, timed; runs in the calling process. ``streamed``: as the server makes takes (pipeline.stream)."""
+    from gesticulate.audio.decode import decode_audio
     from gesticulate.pipeline import SynthesisRequest, Synthesizer
+    from gesticulate.pipeline.stream import synthesize_streamed
 
     t0 = time.perf_counter()
     synthesizer = Synthesizer.load(threads=threads)
     load_s = time.perf_counter() - t0
     data = speech.read_bytes()
+    request = SynthesisRequest(style="", transcript=transcript, seed=0)
     t0 = time.perf_counter()
-    result = synthesizer.synthesize_file(data, SynthesisRequest(style="", transcript=transcript, seed=0))
+    if streamed:
+        audio = decode_audio(data)
+        result = synthesize_streamed(synthesizer, audio, request, lambda piece: None,
+                                     timings={"decode": time.perf_counter() - t0})
+    else:
+        result = synthesizer.synthesize_file(data, request)
     total = time.perf_counter() - t0
     self_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     child_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
@@ -83,8 +93,9 @@ def cold_cli(speech: Path, threads: int, env: dict[str, str]) -> float:
     return took
 
 
-def _in_subprocess(speech: Path, transcript: str | None, threads: int, env: dict[str, str]) -> dict[str, Any]:
-    cmd = [sys.executable, "-m", "gesticulate.pipeline.bench", str(speech), str(threads)]
+def _in_subprocess(speech: Path, transcript: str | None, threads: int, env: dict[str, str],
+                   streamed: bool = False) -> dict[str, Any]:
+    cmd = [sys.executable, "-m", "gesticulate.pipeline.bench", str(speech), str(threads), "streamed" if streamed else "batch"]
     proc = subprocess.run(cmd, input=transcript or "", capture_output=True, text=True, check=False, env=env)
     if proc.returncode != 0:
         raise RuntimeError(f"bench case failed: {proc.stderr.strip()[-2000:]}")
@@ -106,8 +117,10 @@ def run_bench(speech: Path | None = None, long_minutes: float = 10.0, threads: i
     report: dict[str, Any] = {"speech": str(speech), "threads": threads, "cpus": _cpus(),
                               "asr": env.get("GESTICULATE_ASR", "whisper")}
     report["recognised"] = _in_subprocess(speech, None, threads, env)
+    report["streamed"] = _in_subprocess(speech, None, threads, env, streamed=True)
     cold = cold_cli(speech, threads, env)
-    report["cold_cli"] = {"total_s": round(cold, 2), "vs_warm": round(cold / report["recognised"]["total_s"], 2)}
+    # `gesticulate synth` makes its take streamed: its warm time is the streamed case's.
+    report["cold_cli"] = {"total_s": round(cold, 2), "vs_warm": round(cold / report["streamed"]["total_s"], 2)}
     if transcript:
         report["transcript_given"] = _in_subprocess(speech, transcript, threads, env)
     if long_minutes > 0:
@@ -137,7 +150,7 @@ def _cpuinfo() -> str:
 
 def format_bench(report: dict[str, Any]) -> str:
     lines = [f"speech: {report['speech']}  ({report['cpus']}, {report['threads']} threads, {report['asr']})"]
-    for case in ("recognised", "transcript_given", "long"):
+    for case in ("recognised", "streamed", "transcript_given", "long"):
         r = report.get(case)
         if not r:
             continue
@@ -145,8 +158,10 @@ def format_bench(report: dict[str, Any]) -> str:
         lines.append(f"{case:>16}: {r['audio_s']:7.1f} s audio in {r['total_s']:6.2f} s (RTF {r['real_time_factor']:.3f}); "
                      f"peak {r['peak_rss_mb']:.0f} MB + workers {r['peak_worker_rss_mb']:.0f} MB; "
                      f"{r['words']} words, {r['placements']} gestures")
+        if case == "streamed":
+            lines[-1] += f"; first piece after {r['stages_s'].get('first_piece', float('nan')):.2f} s"
         lines.append(f"{'':>18}stages (s): {stages}")
-        if case == "recognised" and "cold_cli" in report:
+        if case == "streamed" and "cold_cli" in report:
             cold = report["cold_cli"]
             lines.append(f"{'cold CLI':>16}: `gesticulate synth` in a fresh process {cold['total_s']:6.2f} s "
                          f"= {cold['vs_warm']:.2f} x the warm time")
@@ -154,6 +169,6 @@ def format_bench(report: dict[str, Any]) -> str:
 
 
 if __name__ == "__main__":
-    # Child process of run_bench: speech path, threads; transcript on stdin (empty: recognise).
+    # Child process of run_bench: speech path, threads, batch|streamed; transcript on stdin (empty: recognise).
     text = sys.stdin.read().strip()
-    print(json.dumps(run_case(Path(sys.argv[1]), text or None, int(sys.argv[2]))))
+    print(json.dumps(run_case(Path(sys.argv[1]), text or None, int(sys.argv[2]), sys.argv[3] == "streamed")))

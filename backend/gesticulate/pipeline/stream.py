@@ -72,11 +72,11 @@ Array = NDArray[np.float32]
 T = TypeVar("T")
 
 # A first speech chunk longer than this is cut to about this long: the first window waits for its
-# words, and needs words a window (3.7 s), the look-ahead and a retrieval window's words beyond its
-# start. Whisper reads a 30 s window whatever the chunk's length (measured: 1.9 s for the first
-# 5.6 s of the BEAT2 take, then 1.6 s for the next 7.9 s), so a short first chunk only adds a call:
-# the batch plan's chunks (up to 15 s, joined at pauses) are kept.
-LEAD_S = 15.0
+# words. It needs the words of its 3.7 s, the look-ahead after them and the last words of a
+# retrieval window beyond (about 8 s of speech at a talking pace); Whisper's first call then reads
+# 8 s instead of up to 19 s (measured at load 2-6: first piece 5.2-5.8 s after the upload with
+# 15 s, the lead's figures in README "Streamed takes" with 8 s). Later chunks are the batch plan's.
+LEAD_S = 8.0
 LEAD_SLACK = 1.25  # a first chunk up to this many times LEAD_S is left whole
 # The chunks after the first are joined up to this span: one Whisper call reads 30 s, so 15 s
 # chunks cost twice the calls (measured on the BEAT2 take: recognition 25 s streamed in 15 s

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from gesticulate.transcript.recognize import PocketsphinxRecognizer, RecognizerConfig
@@ -35,12 +35,11 @@ class AsrConfig:
     @classmethod
     def from_env(cls, engine: str | None = None, model_dir: Path | None = None, threads: int | None = None,
                  env: Mapping[str, str] = os.environ) -> AsrConfig:
+        """``threads``: pocketsphinx's worker processes; Whisper keeps its one thread (``WhisperConfig.threads``)."""
         chosen = (engine or env.get(ENGINE_ENV) or DEFAULT_ENGINE).strip().lower()
         folder = model_dir or (Path(env[MODEL_ENV]) if env.get(MODEL_ENV) else None)
-        whisper, sphinx = WhisperConfig(model_dir=folder), RecognizerConfig()
-        if threads is not None:
-            whisper, sphinx = replace(whisper, threads=threads), replace(sphinx, workers=threads)
-        return cls(chosen, whisper, sphinx)
+        sphinx = RecognizerConfig() if threads is None else RecognizerConfig(workers=threads)
+        return cls(chosen, WhisperConfig(model_dir=folder), sphinx)
 
 
 def load_recognizer(config: AsrConfig = AsrConfig()) -> Recognizer:

@@ -36,7 +36,9 @@ WINDOW_FRAMES = 3000  # Whisper's 30 s window, in 10 ms mel frames
 @dataclass(frozen=True)
 class WhisperConfig:
     model_dir: Path | None = None  # None: the assembled Whisper base, checked against its published hash
-    threads: int = 2
+    # One: its decoding is sequential (64 s of speech: 5.44 s on one thread, 5.84 s on two, idle 2-core
+    # machine), and in a streamed take the other core draws motion meanwhile.
+    threads: int = 1
     compute_type: str = "int8"  # CTranslate2's fastest on a CPU; "float32" for a model without int8 support
     beam_size: int = 1  # greedy; 5 is Whisper's beam search (slower, measured in docs/ASR.md)
     language: str | None = None  # None: detect
