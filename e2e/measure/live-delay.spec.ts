@@ -4,8 +4,9 @@
  * stamps the capture time of every 10 ms it sends (its loudness beside it) and the time each
  * session frame was first on screen (testHook `live()`). A syllable onset is a 10 ms stretch
  * that is loud after 150 ms of quiet; its delay is from its capture to the first render of the
- * frame that holds it (or of a later one, when that frame was skipped as late). Target: p90
- * <= 1.5 s (issue 18). Writes test-results/live-delay.json with the machine's load.
+ * frame that holds it (or of a later one, when that frame was skipped as late), plus the
+ * microphone track's input latency (capture to delivery, which comes before the page's stamp).
+ * Target: p90 <= 1.5 s (issue 18). Writes test-results/live-delay.json with the machine's load.
  *
  * MEASURE_LIVE_SECONDS (default 30) sets how long it speaks; MEASURE_LIVE_SESSIONS=N (N > 1) also
  * runs N sessions at once, one page each, and reports the delay per session.
@@ -69,23 +70,28 @@ async function report(page: Page): Promise<LiveReport> {
 }
 
 /** Start live on `page`, speak for `seconds`, and stop; the report taken just before the stop. */
-async function speak(page: Page): Promise<{ report: LiveReport; saved: boolean }> {
+async function speak(page: Page): Promise<{ report: LiveReport; saved: boolean; renderFps: number }> {
   await page.locator("#live").click();
   await expect.poll(async () => (await state(page)).live, { timeout: 60_000 }).toBe("live");
+  const r0 = (await state(page)).renderCount;
   await page.waitForTimeout(seconds * 1000);
+  const renderFps = ((await state(page)).renderCount - r0) / seconds;
   const r = await report(page);
   await page.locator("#live").click();
   await expect.poll(async () => (await state(page)).live, { timeout: 120_000 }).not.toBe("stopping");
-  return { report: r, saved: (await state(page)).live === "saved" };
+  return { report: r, saved: (await state(page)).live === "saved", renderFps };
 }
 
-function figures(r: LiveReport, saved: boolean) {
+function figures(r: LiveReport, saved: boolean, renderFps: number) {
   const d = delays(r);
   const f = r.frames;
   return {
-    session: r.session, delaySeconds: r.delaySeconds, spokeS: r.samplesSent / 16000, saved, words: r.words.length,
+    renderFps: Number(renderFps.toFixed(1)), session: r.session, delaySeconds: r.delaySeconds, spokeS: r.samplesSent / 16000, saved, words: r.words.length,
     framesReceived: f?.received ?? 0, framesLate: f?.late ?? 0, framesEarly: f?.early ?? 0, heldRenders: f?.heldRenders ?? 0,
     firstFrameAfterReadyS: r.readyAt !== null && f && f.firstShownAt.length ? ((f.firstShownAt[0] as number) - r.readyAt) / 1000 : null,
+    // The page stamps a sample when it has it; the track's input latency comes before that.
+    inputLatencyMs: r.inputLatencyMs,
+    p90WithInputLatencyS: d.summary.p90 + (r.inputLatencyMs ?? 0) / 1000,
     delay: d.summary, delays: d.values.map((v) => Number(v.toFixed(4))),
   };
 }
@@ -116,11 +122,11 @@ test("live: syllable onset in the microphone to its frames on screen", async ({ 
   const page = await browser.newPage({ baseURL: baseURL ?? "", viewport: { width: 1280, height: 800 } });
   await openViewer(page);
   const loadBefore = loadavg();
-  const { report: r, saved } = await speak(page);
-  const results = { wav: "espeak-ng, 140 wpm, 250 ms word gaps", seconds, ...figures(r, saved), targetP90S: TARGET_P90_S, loadAverageBefore: loadBefore, loadAverageAfter: loadavg() };
+  const { report: r, saved, renderFps } = await speak(page);
+  const results = { wav: "espeak-ng, 140 wpm, 250 ms word gaps", seconds, ...figures(r, saved, renderFps), targetP90S: TARGET_P90_S, loadAverageBefore: loadBefore, loadAverageAfter: loadavg() };
   write("live-delay.json", results);
   expect(results.delay.onsets).toBeGreaterThanOrEqual(10);
-  expect(results.delay.p90).toBeLessThanOrEqual(TARGET_P90_S);
+  expect(results.p90WithInputLatencyS).toBeLessThanOrEqual(TARGET_P90_S);
   await page.close();
 });
 
@@ -144,11 +150,11 @@ test("live: sessions at once, the delay of each", async ({ baseURL }) => {
   clearInterval(probe);
   const h = [...health].sort((a, b) => a - b);
   const results = {
-    sessions, seconds, perSession: runs.map((x) => figures(x.report, x.saved)), targetP90S: TARGET_P90_S,
+    sessions, seconds, perSession: runs.map((x) => figures(x.report, x.saved, x.renderFps)), targetP90S: TARGET_P90_S,
     healthMs: { n: h.length, p50: h[Math.floor(h.length / 2)] ?? null, max: h[h.length - 1] ?? null },
     loadAverageBefore: loadBefore, loadAverageAfter: loadavg(),
   };
   write("live-delay-sessions.json", results);
-  for (const s of results.perSession) expect(s.delay.p90).toBeLessThanOrEqual(TARGET_P90_S);
+  for (const s of results.perSession) expect(s.p90WithInputLatencyS).toBeLessThanOrEqual(TARGET_P90_S);
   for (const p of pages) await p.context().close();
 });

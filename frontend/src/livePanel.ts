@@ -123,7 +123,7 @@ export class LivePanel {
       state: s.state, session: s.session, fps: f?.fps ?? null, delaySeconds: f?.delaySeconds ?? null, maxSeconds: s.maxSeconds,
       takeId: s.takeId, text: this.ui.status.textContent ?? "", samplesSent: s.samplesSent, badMessages: s.badMessages,
       words: s.words.map((w) => w.word), envelopeBlock: ENVELOPE_BLOCK, envelope: s.envelope, envelopeAt: s.envelopeAt,
-      frames: s.player?.stats ?? null, startedAt: s.startedAt, readyAt: s.readyAt, now: performance.now(),
+      frames: s.player?.stats ?? null, inputLatencyMs: s.inputLatencyMs, startedAt: s.startedAt, readyAt: s.readyAt, now: performance.now(),
     };
   }
 

@@ -39,6 +39,8 @@ export interface LiveReport {
   readonly envelope: readonly number[];
   readonly envelopeAt: readonly number[];
   readonly frames: LiveFrameStats | null;
+  /** The microphone's input latency (capture to delivery, ms), the part of the delay before the page's stamps; null where unknown. */
+  readonly inputLatencyMs: number | null;
   /** performance.now() of the start, `ready`, and now. */
   readonly startedAt: number;
   readonly readyAt: number | null;

@@ -67,6 +67,7 @@ export class LiveSession {
   private error: { message: string; retryAfter: number | null } | null = null;
   private timer: number | undefined;
   private level_ = 0;
+  private lastInputLatency: number | null = null;
 
   constructor(
     private readonly opts: StartOptions,
@@ -85,6 +86,17 @@ export class LiveSession {
   /** Loudness of the last block sent, [0, 1]. */
   get level(): number {
     return this.level_;
+  }
+
+  /**
+   * The microphone track's input latency (capture to delivery, ms; Chromium's
+   * MediaStreamTrack.stats), the part of the delay before the page sees a sample; null where unknown.
+   */
+  get inputLatencyMs(): number | null {
+    const track = this.stream?.getAudioTracks()[0] as (MediaStreamTrack & { stats?: { averageLatency?: unknown } }) | undefined;
+    const v = track?.stats?.averageLatency;
+    if (typeof v === "number" && Number.isFinite(v)) this.lastInputLatency = v;
+    return this.lastInputLatency;
   }
 
   /** Seconds of audio sent. */
