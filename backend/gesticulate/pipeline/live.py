@@ -82,6 +82,7 @@ class LiveConfig:
     asr_window_s: float = 20.0  # the longest stretch one pass reads (older unheard speech is skipped)
     asr_min_new_s: float = 1.5  # a pass waits for at least this much audio after the last one
     asr_tail_s: float = 0.6  # words ending this close to the end of a pass are heard again, unless the end is silent
+    asr_overlap_s: float = 0.3  # a pass starts this far before the end of the last word settled
     history_s: float = 4.0  # motion kept behind the drawing frontier (seeds, pause settling)
     max_seconds: float = 600.0
 
@@ -400,7 +401,8 @@ class LiveSession:
         t0 = time.perf_counter()
         with self.lock:
             end = self.audio.total
-            start = max(self.heard_to, end - int(cfg.asr_window_s * RATE), self.audio.start)
+            # From a little before the last word heard: its end time may be late, and a cut first word is misheard.
+            start = max(self.heard_to - int(cfg.asr_overlap_s * RATE), end - int(cfg.asr_window_s * RATE), self.audio.start, 0)
             y = self.audio.get(start, end)
             known = self.words[-40:]
             final = self.stopping
@@ -411,9 +413,8 @@ class LiveSession:
             return [], []
         heard = self.synth.recognizer.recognize_chunk(y, RATE, start / RATE, known)
         after = known[-1].end if known else 0.0
-        heard = [w for w in heard if normalize_word(w.text) and w.start >= after - 0.05]
-        silent_end = not any(s1 > end / RATE - cfg.asr_tail_s for _, s1 in self.spans)
-        settle_at = end / RATE - (0.0 if final or silent_end else cfg.asr_tail_s)
+        heard = [w for w in heard if normalize_word(w.text) and (w.start + w.end) / 2 >= after]  # not the overlap's
+        settle_at = end / RATE - (0.0 if final or _silent_end(y, cfg.asr_tail_s) else cfg.asr_tail_s)
         new = [w for w in heard if w.end <= settle_at]
         if final:
             settled = end
@@ -486,10 +487,20 @@ class LiveSession:
         return {"words": word_docs(self.words), "segments": segment_docs(self.placements), "gamma": self.gamma, "meta": meta}
 
 
+def _silent_end(y: NDArray, tail_s: float) -> bool:
+    """Whether nobody speaks in the last ``tail_s`` of ``y`` (Silero, on its last second)."""
+    from faster_whisper.vad import VadOptions, get_speech_timestamps
+
+    part = np.ascontiguousarray(y[-RATE:], np.float32)
+    found = get_speech_timestamps(part, VadOptions(threshold=0.5, min_silence_duration_ms=100, speech_pad_ms=0), RATE)
+    return not any(c["end"] > len(part) - tail_s * RATE for c in found)
+
+
 # --- every session of a process: one drawing thread, one recognition thread -------------------------------------------
 
-# A draw starts at least this long before its first frame is due, beside the draws of the other sessions before it.
-DRAW_MARGIN_S = 0.35
+# A draw starts at least this long before its first frame is due, plus 1.5 times a recent draw's time for each session
+# (their draws may all come first): on a busy machine one draw can take twice the usual.
+DRAW_MARGIN_S = 0.4
 Emit = Callable[[str, str, dict[str, Any]], None]  # session id, kind ("frames", "words", "segments", "end"), message
 Save = Callable[["LiveSession"], dict[str, Any]]  # writes a finished session's take; the ``end`` message's fields
 
@@ -579,7 +590,7 @@ class LiveEngine:
         """How long before its deadline a session's next draw starts: the draws of every session may come first."""
         with self._cond:
             n = len(self._sessions)
-        return DRAW_MARGIN_S + n * self._draw_s
+        return DRAW_MARGIN_S + 1.5 * n * self._draw_s
 
     def _draw_loop(self) -> None:
         while True:

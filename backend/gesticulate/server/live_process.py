@@ -315,6 +315,9 @@ class Slot:
     inbox: deque[tuple[int, bytes]] = field(default_factory=deque)
     wake: asyncio.Event = field(default_factory=asyncio.Event)
     dropped_frames: int = 0
+    # Called (in a thread of its own) with the END fields when the process has finished the session, whether or not
+    # its connection is still there: the take's record. Returns whether there is a take.
+    finish: Callable[[dict[str, Any]], bool] | None = None
 
     def deadline(self, frame: int) -> float:
         """When frame ``frame`` is due on the page (inf before any audio)."""
@@ -421,13 +424,31 @@ class LiveHost:
             proc.stop()
 
     def _deliver(self, kind: int, session: int, payload: bytes) -> None:
-        """(The reader thread.) Hand a record to its session's event loop; FAILED (the process ended) goes to all."""
+        """(The reader thread.) Hand a record to its session's event loop; a session's END (and FAILED, the process
+        gone, for every session) first finishes its take and frees its place, whether its connection is there or not."""
         with self._lock:
             slots = list(self._slots.values()) if kind == FAILED and session == 0 else \
                 [s for s in (self._slots.get(session),) if s is not None]
         for slot in slots:
-            with contextlib.suppress(RuntimeError):  # its loop is closed: the connection is long gone
-                slot.loop.call_soon_threadsafe(slot.push, kind, payload)
+            if kind in (END, FAILED):
+                fields = json.loads(payload) if kind == END else {"saved": False, "error": CRASHED}
+                threading.Thread(target=self._end, args=(slot, fields), name="live-end", daemon=True).start()
+            else:
+                self._to_loop(slot, kind, payload)
+
+    def _end(self, slot: Slot, fields: dict[str, Any]) -> None:
+        try:
+            taken = slot.finish(fields) if slot.finish is not None else False
+        except Exception:
+            log.exception("live take record not finished")
+            taken = False
+        self.release(slot)
+        self._to_loop(slot, END, json.dumps({**fields, "taken": taken}).encode())
+
+    @staticmethod
+    def _to_loop(slot: Slot, kind: int, payload: bytes) -> None:
+        with contextlib.suppress(RuntimeError):  # its loop is closed: the connection is long gone
+            slot.loop.call_soon_threadsafe(slot.push, kind, payload)
 
 
 if __name__ == "__main__":

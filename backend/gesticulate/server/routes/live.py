@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import json
 import logging
 import math
@@ -25,7 +26,7 @@ from starlette.concurrency import run_in_threadpool
 from gesticulate.constants import FPS
 from gesticulate.pipeline.live import RATE, LiveRequest
 from gesticulate.server.deps import LiveDep, LiveSettingsDep, LiveStoreDep
-from gesticulate.server.live_process import AUDIO, CRASHED, DROP, END, FAILED, FRAMES, FRAMES_HEAD, STOP, TEXT, LiveHost, Slot
+from gesticulate.server.live_process import AUDIO, CRASHED, DROP, END, FRAMES, FRAMES_HEAD, STOP, TEXT, LiveHost, Slot
 from gesticulate.server.settings import Settings
 from gesticulate.server.store import TakeStore, new_take_id, utc_now
 from gesticulate.server.uploads import MAX_SEED
@@ -95,7 +96,8 @@ async def live(websocket: WebSocket, host: LiveDep, settings: LiveSettingsDep, s
     await websocket.accept()
     slot: Slot | None = None
     take_id: str | None = None
-    ran = False  # once the session runs, its end looks after the take's record
+    opened = False  # once the process has the session, its END frees the place and finishes the record
+    ended = False
     try:
         start = await _first_message(websocket)
         if host is None:
@@ -107,25 +109,30 @@ async def live(websocket: WebSocket, host: LiveDep, settings: LiveSettingsDep, s
         if start.request.save:
             take_id = new_take_id()
             await run_in_threadpool(_create_record, store, take_id, start.request)
+        slot.finish = functools.partial(_finish_record, store, take_id)
         spec = {"style": start.request.style, "seed": start.request.seed,
                 "folder": str(store.folder(take_id)) if take_id else None}
         error = await host.open(slot, spec)
         if error is not None:
             raise Refusal(CLOSE_ERROR, error)
+        opened = True
         await websocket.send_text(json.dumps({
             "type": "ready", "session": f"l_{slot.number}", "fps": FPS, "joints": host.joints,
             "delaySeconds": host.config.delay_s, "maxSeconds": host.config.max_seconds}))
-        ran = True
-        await _run(websocket, host, slot, store, take_id)
+        await _run(websocket, host, slot, take_id)
+        ended = True
     except Refusal as refusal:
         await _refuse(websocket, refusal)
     except WebSocketDisconnect:
         pass
     finally:
         if slot is not None and host is not None:
-            host.release(slot)
-        if take_id is not None and not ran:
-            await run_in_threadpool(store.delete, take_id)
+            if not opened:
+                host.release(slot)
+                if take_id is not None:
+                    await run_in_threadpool(store.delete, take_id)
+            elif not ended:  # this coroutine was cancelled (the server stops, or the client went): finish without it
+                host.send(slot, DROP)
 
 
 async def _first_message(websocket: WebSocket) -> Start:
@@ -150,12 +157,11 @@ def _create_record(store: TakeStore, take_id: str, request: LiveRequest) -> None
     store.create(doc, np.zeros(0, np.float32), RATE)
 
 
-async def _run(websocket: WebSocket, host: LiveHost, slot: Slot, store: TakeStore, take_id: str | None) -> None:
+async def _run(websocket: WebSocket, host: LiveHost, slot: Slot, take_id: str | None) -> None:
     """Audio in, messages out, until the process ends the session; then the take and the close."""
     state: dict[str, Refusal | None] = {"closing": None}  # the refusal that ends the session once its take is made
     sender = asyncio.create_task(_send_loop(websocket, slot))
     receiver = asyncio.create_task(_receive_loop(websocket, host, slot, state))
-    end: dict[str, Any] | None = None
     try:
         end = await sender
     finally:
@@ -163,13 +169,10 @@ async def _run(websocket: WebSocket, host: LiveHost, slot: Slot, store: TakeStor
         with contextlib.suppress(asyncio.CancelledError, WebSocketDisconnect, Exception):
             await receiver
     closing = state["closing"]
-    if end is None:  # the process ended
-        end = {"saved": False, "error": CRASHED}
-    saved = await run_in_threadpool(_finish_record, store, take_id, end)
     if closing is not None and closing.silent:
         return  # nobody is listening
     with contextlib.suppress(Exception):
-        if saved:
+        if end.get("taken"):
             await websocket.send_text(json.dumps({"type": "take", "id": take_id}))
         if closing is not None:
             await _refuse(websocket, closing)
@@ -180,11 +183,14 @@ async def _run(websocket: WebSocket, host: LiveHost, slot: Slot, store: TakeStor
 
 
 def _finish_record(store: TakeStore, take_id: str | None, end: dict[str, Any]) -> bool:
-    """The take's record done (or gone, when nothing was saved); whether there is a take."""
+    """The take's record done, failed (the process stopped), or gone (nothing saved); whether there is a take."""
     if take_id is None:
         return False
     if not end.get("saved"):
-        store.delete(take_id)
+        if end.get("error") == CRASHED:
+            store.update(take_id, status="failed", error=CRASHED, finished=utc_now())
+        else:
+            store.delete(take_id)
         return False
     fields = {k: end[k] for k in ("frames", "fps", "gamma", "inverted_prompt", "style", "words", "segments", "timings",
                                   "duration") if k in end}
@@ -236,8 +242,8 @@ async def _receive_loop(websocket: WebSocket, host: LiveHost, slot: Slot, state:
         host.send(slot, DROP)
 
 
-async def _send_loop(websocket: WebSocket, slot: Slot) -> dict[str, Any] | None:
-    """The process's messages to the page until the session's END (returned); None if the process ended."""
+async def _send_loop(websocket: WebSocket, slot: Slot) -> dict[str, Any]:
+    """The process's messages to the page until the session's END (returned, with ``taken``: whether it is a take)."""
     connected = True
     while True:
         await slot.wake.wait()
@@ -246,8 +252,6 @@ async def _send_loop(websocket: WebSocket, slot: Slot) -> dict[str, Any] | None:
             kind, payload = slot.inbox.popleft()
             if kind == END:
                 return dict(json.loads(payload))
-            if kind == FAILED:
-                return None
             if not connected:
                 continue
             text = _in_time(slot, payload) if kind == FRAMES else payload.decode() if kind == TEXT else None
