@@ -8,7 +8,7 @@
  * microphone track's input latency (capture to delivery, which comes before the page's stamp).
  * Target: p90 <= 1.5 s (issue 18). Writes test-results/live-delay.json with the machine's load.
  *
- * MEASURE_LIVE_SECONDS (default 30) sets how long it speaks; MEASURE_LIVE_SESSIONS=N (N > 1) also
+ * MEASURE_LIVE_SECONDS (default 30) sets how long it speaks (600: the page's heap over 10 minutes); MEASURE_LIVE_SESSIONS=N (N > 1) also
  * runs N sessions at once, one page each, and reports the delay per session.
  */
 import { execFileSync } from "node:child_process";
@@ -70,23 +70,29 @@ async function report(page: Page): Promise<LiveReport> {
 }
 
 /** Start live on `page`, speak for `seconds`, and stop; the report taken just before the stop. */
-async function speak(page: Page): Promise<{ report: LiveReport; saved: boolean; renderFps: number }> {
+async function speak(page: Page): Promise<{ report: LiveReport; saved: boolean; renderFps: number; heapMiB: number[] }> {
   await page.locator("#live").click();
   await expect.poll(async () => (await state(page)).live, { timeout: 60_000 }).toBe("live");
   const r0 = (await state(page)).renderCount;
-  await page.waitForTimeout(seconds * 1000);
-  const renderFps = ((await state(page)).renderCount - r0) / seconds;
+  // The page's JS heap every 10 s (Chromium's performance.memory): flat over a long session, or not.
+  const heapMiB: number[] = [];
+  const t0 = Date.now();
+  while (Date.now() - t0 < seconds * 1000) {
+    heapMiB.push(await page.evaluate(() => ((performance as Performance & { memory?: { usedJSHeapSize: number } }).memory?.usedJSHeapSize ?? 0) / 2 ** 20));
+    await page.waitForTimeout(Math.min(10_000, Math.max(0, seconds * 1000 - (Date.now() - t0))));
+  }
+  const renderFps = ((await state(page)).renderCount - r0) / ((Date.now() - t0) / 1000);
   const r = await report(page);
   await page.locator("#live").click();
   await expect.poll(async () => (await state(page)).live, { timeout: 120_000 }).not.toBe("stopping");
-  return { report: r, saved: (await state(page)).live === "saved", renderFps };
+  return { report: r, saved: (await state(page)).live === "saved", renderFps, heapMiB };
 }
 
-function figures(r: LiveReport, saved: boolean, renderFps: number) {
+function figures(r: LiveReport, saved: boolean, renderFps: number, heapMiB: readonly number[]) {
   const d = delays(r);
   const f = r.frames;
   return {
-    renderFps: Number(renderFps.toFixed(1)), session: r.session, delaySeconds: r.delaySeconds, spokeS: r.samplesSent / 16000, saved, words: r.words.length,
+    renderFps: Number(renderFps.toFixed(1)), heapMiB: heapMiB.map((v) => Number(v.toFixed(1))), session: r.session, delaySeconds: r.delaySeconds, spokeS: r.samplesSent / 16000, saved, words: r.words.length,
     framesReceived: f?.received ?? 0, framesLate: f?.late ?? 0, framesEarly: f?.early ?? 0, heldRenders: f?.heldRenders ?? 0,
     firstFrameAfterReadyS: r.readyAt !== null && f && f.firstShownAt.length ? ((f.firstShownAt[0] as number) - r.readyAt) / 1000 : null,
     // The page stamps a sample when it has it; the track's input latency comes before that.
@@ -104,7 +110,7 @@ test.beforeAll(async () => {
   execFileSync("espeak-ng", ["-s", "140", "-g", "25", "-w", wav, TEXT]);
   browser = await chromium.launch({
     executablePath: process.env.CHROMIUM_PATH ?? "/usr/bin/chromium",
-    args: [...chromiumArgs.filter((a) => !a.startsWith("--use-file-for-fake-audio-capture")), `--use-file-for-fake-audio-capture=${wav}`],
+    args: [...chromiumArgs.filter((a) => !a.startsWith("--use-file-for-fake-audio-capture")), `--use-file-for-fake-audio-capture=${wav}`, "--enable-precise-memory-info"],
   });
 });
 
@@ -122,8 +128,8 @@ test("live: syllable onset in the microphone to its frames on screen", async ({ 
   const page = await browser.newPage({ baseURL: baseURL ?? "", viewport: { width: 1280, height: 800 } });
   await openViewer(page);
   const loadBefore = loadavg();
-  const { report: r, saved, renderFps } = await speak(page);
-  const results = { wav: "espeak-ng, 140 wpm, 250 ms word gaps", seconds, ...figures(r, saved, renderFps), targetP90S: TARGET_P90_S, loadAverageBefore: loadBefore, loadAverageAfter: loadavg() };
+  const { report: r, saved, renderFps, heapMiB } = await speak(page);
+  const results = { wav: "espeak-ng, 140 wpm, 250 ms word gaps", seconds, ...figures(r, saved, renderFps, heapMiB), targetP90S: TARGET_P90_S, loadAverageBefore: loadBefore, loadAverageAfter: loadavg() };
   write("live-delay.json", results);
   expect(results.delay.onsets).toBeGreaterThanOrEqual(10);
   expect(results.p90WithInputLatencyS).toBeLessThanOrEqual(TARGET_P90_S);
@@ -150,7 +156,7 @@ test("live: sessions at once, the delay of each", async ({ baseURL }) => {
   clearInterval(probe);
   const h = [...health].sort((a, b) => a - b);
   const results = {
-    sessions, seconds, perSession: runs.map((x) => figures(x.report, x.saved, x.renderFps)), targetP90S: TARGET_P90_S,
+    sessions, seconds, perSession: runs.map((x) => figures(x.report, x.saved, x.renderFps, x.heapMiB)), targetP90S: TARGET_P90_S,
     healthMs: { n: h.length, p50: h[Math.floor(h.length / 2)] ?? null, max: h[h.length - 1] ?? null },
     loadAverageBefore: loadBefore, loadAverageAfter: loadavg(),
   };
