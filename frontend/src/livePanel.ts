@@ -48,7 +48,10 @@ export class LivePanel {
     if (!LiveSession.supported) {
       this.ui.button.disabled = true;
       this.ui.label.textContent = "No live mode";
-      this.ui.button.title = "This browser cannot stream the microphone (no AudioWorklet or WebSocket)";
+      // Browsers hide the microphone and AudioWorklet from pages not on https (or localhost).
+      this.ui.button.title = window.isSecureContext
+        ? "This browser cannot stream the microphone (no AudioWorklet or WebSocket)"
+        : "Live mode needs the page on https (or localhost): the browser keeps the microphone from it";
     }
     this.ui.button.addEventListener("click", () => void this.toggle());
   }
