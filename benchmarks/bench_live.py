@@ -84,27 +84,28 @@ def rss_mb(pid: int) -> float:
     return float("nan")
 
 
-def children(pid: int) -> list[int]:
+def children(pid: int, only_live: bool = True) -> list[int]:
     try:
         out = subprocess.run(["ps", "-o", "pid=,args=", "--ppid", str(pid)], capture_output=True, text=True).stdout
     except OSError:
         return []
-    return [int(line.split()[0]) for line in out.splitlines() if "live_process" in line]
+    return [int(line.split()[0]) for line in out.splitlines() if not only_live or "live_process" in line]
 
 
-def cpu_of_others(own: set[int]) -> float:
-    """CPU seconds (user + system) of every process on the machine but ``own``: what else ran."""
-    tick = os.sysconf("SC_CLK_TCK")
+def busy_seconds() -> float:
+    """CPU seconds the whole machine has been busy (all but idle and iowait) since boot."""
+    fields = [int(x) for x in Path("/proc/stat").read_text().splitlines()[0].split()[1:]]
+    return (sum(fields) - fields[3] - fields[4]) / os.sysconf("SC_CLK_TCK")
+
+
+def cpu_seconds(pids: list[int]) -> float:
+    """User + system CPU seconds of these processes (their threads included)."""
     total = 0
-    for d in Path("/proc").iterdir():
-        if not d.name.isdigit() or int(d.name) in own:
-            continue
-        try:
-            fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+    for pid in pids:
+        with contextlib.suppress(OSError, IndexError, ValueError):
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
             total += int(fields[11]) + int(fields[12])
-        except (OSError, IndexError, ValueError):
-            continue
-    return total / tick
+    return total / os.sysconf("SC_CLK_TCK")
 
 
 async def session(url: str, samples: np.ndarray, start_after: float, style: str, out: dict[str, Any]) -> None:
@@ -129,6 +130,8 @@ async def session(url: str, samples: np.ndarray, start_after: float, style: str,
                         frames[k] = now
                 elif msg["type"] == "words":
                     words.extend((w["end"], now) for w in msg["words"])
+                elif msg["type"] == "segments":
+                    out["segments"] = out.get("segments", 0) + len(msg["segments"])
                 elif msg["type"] == "take":
                     out["take"] = msg["id"]
                 elif msg["type"] == "error":
@@ -190,8 +193,8 @@ def run(base: str, server_pid: int, n: int, seconds: float, beat2: bool, soak: b
     rss: list[dict[str, float]] = []
     stop = threading.Event()
     poller = threading.Thread(target=health_poller, args=(base, stop, health), daemon=True)
-    own = {os.getpid(), server_pid, *children(server_pid)}
-    load0, others0, t0 = os.getloadavg(), cpu_of_others(own), time.monotonic()
+    own = [os.getpid(), server_pid, *children(server_pid, only_live=False)]
+    load0, busy0, own0, t0 = os.getloadavg(), busy_seconds(), cpu_seconds(own), time.monotonic()
 
     def sample_rss() -> None:
         while not stop.wait(10.0 if soak else 2.0):
@@ -212,13 +215,14 @@ def run(base: str, server_pid: int, n: int, seconds: float, beat2: bool, soak: b
     stop.set()
     poller.join()
     sampler.join()
-    own = {os.getpid(), server_pid, *children(server_pid)}
     wall = time.monotonic() - t0
+    ours = cpu_seconds(own) - own0
+    others = busy_seconds() - busy0 - ours
     h = np.array(health)
     return {"sessions": n, "seconds": seconds, "wall_s": round(wall, 1), "per_session": results,
             "health_ms": {k: round(v * 1000, 1) for k, v in _stats(h).items()} | {"n": len(h)},
             "load_start": [round(x, 2) for x in load0], "load_end": [round(x, 2) for x in os.getloadavg()],
-            "others_cpu_share": round((cpu_of_others(own) - others0) / wall, 2), "rss_mb": rss}
+            "cpu_cores_ours": round(ours / wall, 2), "cpu_cores_others": round(others / wall, 2), "rss_mb": rss}
 
 
 def main() -> int:
@@ -266,11 +270,13 @@ def main() -> int:
             server.wait(30)
     for r in report["runs"]:
         print(f"\n{r['sessions']} session(s), {r['seconds']:g} s each; load {r['load_start']} -> {r['load_end']}; "
-              f"other processes used {r['others_cpu_share']} cores; /api/health ms {r['health_ms']}")
+              f"CPU cores used by the server, live process and this client {r['cpu_cores_ours']}, by everything else "
+              f"{r['cpu_cores_others']}; /api/health ms {r['health_ms']}")
         for i, s in enumerate(r["per_session"]):
             print(f"  session {i}: delay {s.get('delay')} first/last third p90 {s.get('delay_first_third_p90')}/"
                   f"{s.get('delay_last_third_p90')}; frames {s.get('frames')}/{s.get('expected')} missing {s.get('missing')} "
-                  f"late {s.get('late')}; words {s.get('words')} lag {s.get('word_lag')}; close {s.get('close')} "
+                  f"late {s.get('late')}; words {s.get('words')} lag {s.get('word_lag')}; units {s.get('segments', 0)}; "
+                  f"close {s.get('close')} "
                   f"take {'yes' if s.get('take') else 'no'} stop->close {s.get('stop_to_close_s')} s")
         if r["rss_mb"]:
             print(f"  rss MB (t, server, live): first {r['rss_mb'][0]} last {r['rss_mb'][-1]} "

@@ -75,7 +75,7 @@ class LiveConfig:
     steps: int = 8  # DDIM steps per draw (the batch takes use the model's 20; measured in docs/LIVE.md)
     min_hop_frames: int = 15  # a draw keeps at least this many new frames (0.5 s): a draw costs the same for 1 or 110
     lookahead_s: float = 0.08  # audio a frame's features need after it (librosa's centred 1024-sample frames)
-    context_s: float = 1.0  # audio analysed before the first new frame (as audio.features.PAD_S)
+    context_s: float = 0.25  # audio analysed before the first new frame (librosa's frames reach 64 ms back)
     norm_s: float = 30.0  # features are standardised over this much of the latest speech
     vad_context_s: float = 2.0  # audio voice activity is judged on before the new frames
     # Whisper reads 30 s whatever it is given, so a pass costs about the same for 1 s or 20 s (~1.5 s of a core).
@@ -501,6 +501,7 @@ def _silent_end(y: NDArray, tail_s: float) -> bool:
 # A draw starts at least this long before its first frame is due, plus 1.5 times a recent draw's time for each session
 # (their draws may all come first): on a busy machine one draw can take twice the usual.
 DRAW_MARGIN_S = 0.4
+HOLD_HEARING_S = 1.0  # recognition pauses this long after a draw that started with less than DRAW_MARGIN_S to spare
 Emit = Callable[[str, str, dict[str, Any]], None]  # session id, kind ("frames", "words", "segments", "end"), message
 Save = Callable[["LiveSession"], dict[str, Any]]  # writes a finished session's take; the ``end`` message's fields
 
@@ -521,6 +522,7 @@ class LiveEngine:
         self._cond = threading.Condition()
         self._closed = False
         self._draw_s = 0.25  # a draw's recent seconds (a moving average), for how early draws start
+        self._hold_hearing_until = 0.0  # recognition waits while the drawing runs late (frames have deadlines, words not)
         self._threads = [threading.Thread(target=self._guard, args=(fn,), name=name, daemon=True)
                          for name, fn in (("live-draw", self._draw_loop), ("live-hear", self._hear_loop),
                                           ("live-save", self._save_loop))]
@@ -611,6 +613,9 @@ class LiveEngine:
             if rank == 2:
                 session.analyse()
                 continue
+            if session.deadline() - time.monotonic() < DRAW_MARGIN_S:
+                with self._cond:
+                    self._hold_hearing_until = time.monotonic() + HOLD_HEARING_S
             t0 = time.perf_counter()
             drawn = session.draw()
             self._draw_s = 0.8 * self._draw_s + 0.2 * (time.perf_counter() - t0)
@@ -623,7 +628,9 @@ class LiveEngine:
             with self._cond:
                 waiting: list[tuple[bool, float, str, LiveSession]] = []
                 while not self._closed and not waiting:
-                    waiting = [(not s.stopping, s.last_heard, sid, s) for sid, s in self._sessions.items() if s.wants_hearing()]
+                    held = time.monotonic() < self._hold_hearing_until
+                    waiting = [(not s.stopping, s.last_heard, sid, s) for sid, s in self._sessions.items()
+                               if s.wants_hearing() and (s.stopping or not held)]
                     if not waiting:
                         self._cond.wait(timeout=0.1)
                 if self._closed:
