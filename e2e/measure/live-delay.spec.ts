@@ -6,7 +6,8 @@
  * that is loud after 150 ms of quiet; its delay is from its capture to the first render of the
  * frame that holds it (or of a later one, when that frame was skipped as late), plus the
  * microphone track's input latency (capture to delivery, which comes before the page's stamp).
- * Target: p90 <= 1.5 s (issue 18). Writes test-results/live-delay.json with the machine's load.
+ * Target: p90 <= 1.5 s (issue 18). Once per measure.config.ts project (the page's frame rate is
+ * part of the delay); writes test-results/live-delay-<project>.json with the machine's load.
  *
  * MEASURE_LIVE_SECONDS (default 30) sets how long it speaks (600: the page's heap over 10 minutes); MEASURE_LIVE_SESSIONS=N (N > 1) also
  * runs N sessions at once, one page each, and reports the delay per session.
@@ -108,9 +109,11 @@ test.beforeAll(async () => {
   mkdirSync(resolve(repoRoot, "build/e2e"), { recursive: true });
   // 250 ms between the words: every word's first syllable is a clean onset.
   execFileSync("espeak-ng", ["-s", "140", "-g", "25", "-w", wav, TEXT]);
+  // The project's flags (measure.config.ts: the e2e ones, or with the CPU compositing the page), this microphone.
+  const args = test.info().project.use.launchOptions?.args ?? chromiumArgs;
   browser = await chromium.launch({
     executablePath: process.env.CHROMIUM_PATH ?? "/usr/bin/chromium",
-    args: [...chromiumArgs.filter((a) => !a.startsWith("--use-file-for-fake-audio-capture")), `--use-file-for-fake-audio-capture=${wav}`, "--enable-precise-memory-info"],
+    args: [...args.filter((a) => !a.startsWith("--use-file-for-fake-audio-capture")), `--use-file-for-fake-audio-capture=${wav}`, "--enable-precise-memory-info"],
   });
 });
 
@@ -124,20 +127,21 @@ function write(name: string, results: unknown): void {
 }
 
 test("live: syllable onset in the microphone to its frames on screen", async ({ baseURL }) => {
-  test.skip(test.info().project.name !== "gpu-compositing", "one live measurement is enough");
+  const project = test.info().project.name;
   const page = await browser.newPage({ baseURL: baseURL ?? "", viewport: { width: 1280, height: 800 } });
   await openViewer(page);
   const loadBefore = loadavg();
   const { report: r, saved, renderFps, heapMiB } = await speak(page);
-  const results = { wav: "espeak-ng, 140 wpm, 250 ms word gaps", seconds, ...figures(r, saved, renderFps, heapMiB), targetP90S: TARGET_P90_S, loadAverageBefore: loadBefore, loadAverageAfter: loadavg() };
-  write("live-delay.json", results);
+  const results = { project, wav: "espeak-ng, 140 wpm, 250 ms word gaps", seconds, ...figures(r, saved, renderFps, heapMiB), targetP90S: TARGET_P90_S, loadAverageBefore: loadBefore, loadAverageAfter: loadavg() };
+  write(`live-delay-${project}.json`, results);
   expect(results.delay.onsets).toBeGreaterThanOrEqual(10);
   expect(results.p90WithInputLatencyS).toBeLessThanOrEqual(TARGET_P90_S);
   await page.close();
 });
 
 test("live: sessions at once, the delay of each", async ({ baseURL }) => {
-  test.skip(test.info().project.name !== "gpu-compositing" || sessions < 2, "MEASURE_LIVE_SESSIONS=N (N > 1) runs it");
+  // With the page composited by the CPU: N pages draw at a rate that leaves the server its share.
+  test.skip(test.info().project.name !== "software-compositing" || sessions < 2, "MEASURE_LIVE_SESSIONS=N (N > 1) runs it");
   const pages: Page[] = [];
   for (let i = 0; i < sessions; i++) {
     // A context each: separate pages, as separate visitors would be.
