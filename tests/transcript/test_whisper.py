@@ -72,7 +72,7 @@ def test_other_languages_are_detected_and_kept_from_the_english_models(whisper: 
     assert "rhythm gestures only" in str(heard.metadata()["notice"])
     assert whisper.configured(language="en").transcribe(german, RATE).language == "en"  # a language given is kept
     with pytest.raises(ValueError, match="fixed when the model loads"):
-        whisper.configured(threads=1)
+        whisper.configured(threads=2)
 
 
 def test_a_chunk_is_heard_with_what_came_before(whisper: WhisperRecognizer, speech: Speech) -> None:

@@ -6,9 +6,10 @@
 - The language is detected on the first 30 s window of speech, from the encoder pass that the
   transcription needs anyway (`_EncoderReuse` hands it over: the encoder is a fifth of the time).
   English unless another language is at least `min_language_probability` likely.
-- Greedy decoding by default (beam search is `beam_size`), one temperature fallback; a window
+- A beam of 3 by default (`beam_size`; 1 is greedy), one temperature fallback; a window
   whose result still fails the compression-ratio (repetition loops, as on babble) or mean
-  log-probability threshold is dropped, not kept as faster-whisper would. No conditioning on the
+  log-probability threshold (a stricter one where Whisper itself doubts there is speech) is
+  dropped, not kept as faster-whisper would. No conditioning on the
   previous window's text (it carries a loop on); a streamed chunk gets the words known before
   it as its prompt instead.
 - CTranslate2 releases the GIL while it decodes, so recognition runs in the caller's thread:
@@ -40,13 +41,20 @@ class WhisperConfig:
     # machine), and in a streamed take the other core draws motion meanwhile.
     threads: int = 1
     compute_type: str = "int8"  # CTranslate2's fastest on a CPU; "float32" for a model without int8 support
-    beam_size: int = 1  # greedy; 5 is Whisper's beam search (slower, measured in docs/ASR.md)
+    # A beam of 3: on the BEAT2 take WER 0.095 (greedy 0.106), on espeak-ng's Scottish voice 0.094 (greedy
+    # 0.110), for ~15 % more CPU than greedy; 5 gains little more for another ~10 % (docs/ASR.md). 1: greedy.
+    beam_size: int = 3
     language: str | None = None  # None: detect
     min_language_probability: float = 0.5  # another language only when at least this likely
     temperatures: tuple[float, ...] = (0.0, 0.5)  # the first, then one fallback for a failed window
     compression_ratio_threshold: float = 2.4  # gzip ratio of a window's text: higher is a repetition loop
     log_prob_threshold: float = -1.0  # mean token log-probability of a window: lower is a guess
     no_speech_threshold: float = 0.6
+    # A window whose no-speech probability is over that threshold is kept only when decoded at least this
+    # confidently (Whisper's own rule asks log_prob_threshold). Beam search raises log-probabilities: on
+    # 60 s of babble a beam of 3 ends with "Thank you very much." at no-speech 0.78 and -0.90; real speech
+    # measured no-speech <= 0.37 and >= -0.33 (the BEAT2 take, 40 espeak-ng sentences).
+    doubtful_log_prob_threshold: float = -0.5
     vad_threshold: float = 0.5  # Silero speech probability
     vad_min_silence_ms: int = 2000  # shorter pauses stay inside a speech chunk (Whisper wants context)
     vad_pad_ms: int = 400
@@ -136,6 +144,8 @@ class WhisperRecognizer(Recognizer):
         words: list[Word] = []
         for segment in segments:  # a generator: decoding happens as it is read
             if segment.compression_ratio > cfg.compression_ratio_threshold or segment.avg_logprob < cfg.log_prob_threshold:
+                continue
+            if segment.no_speech_prob > cfg.no_speech_threshold and segment.avg_logprob < cfg.doubtful_log_prob_threshold:
                 continue
             for w in segment.words or []:
                 words += split_word(w.word, *clock.original(w.start, w.end))
