@@ -49,6 +49,12 @@ function onsets(envelope: readonly number[]): number[] {
   return out;
 }
 
+function quantiles(v: readonly number[]) {
+  const s = [...v].sort((a, b) => a - b);
+  const q = (p: number) => Number((s[Math.min(s.length - 1, Math.floor(p * s.length))] ?? Number.NaN).toFixed(1));
+  return { n: s.length, min: q(0), p10: q(0.1), p50: q(0.5), p90: q(0.9) };
+}
+
 /** Each onset's delay from capture to the first render of its frame, s. */
 function delays(r: LiveReport): { values: number[]; summary: Delays } {
   const fps = r.fps as number;
@@ -95,6 +101,7 @@ function figures(r: LiveReport, saved: boolean, renderFps: number, heapMiB: read
   return {
     renderFps: Number(renderFps.toFixed(1)), heapMiB: heapMiB.map((v) => Number(v.toFixed(1))), session: r.session, delaySeconds: r.delaySeconds, spokeS: r.samplesSent / 16000, saved, words: r.words.length,
     framesReceived: f?.received ?? 0, framesLate: f?.late ?? 0, framesEarly: f?.early ?? 0, heldRenders: f?.heldRenders ?? 0,
+    messageSlackMs: quantiles(f?.messageSlackMs ?? []),
     firstFrameAfterReadyS: r.readyAt !== null && f && f.firstShownAt.length ? ((f.firstShownAt[0] as number) - r.readyAt) / 1000 : null,
     // The page stamps a sample when it has it; the track's input latency comes before that.
     inputLatencyMs: r.inputLatencyMs,

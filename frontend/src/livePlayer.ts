@@ -81,7 +81,7 @@ export interface LiveFormat {
 
 export class LivePlayer implements MediaClock {
   readonly motion: LiveMotion;
-  readonly stats: LiveFrameStats = { received: 0, late: 0, early: 0, shown: -1, heldRenders: 0, firstShownAt: [] };
+  readonly stats: LiveFrameStats = { received: 0, late: 0, early: 0, shown: -1, heldRenders: 0, firstShownAt: [], messageSlackMs: [] };
   playbackRate = 1;
   loop = false;
   readonly paused = false;
@@ -114,6 +114,7 @@ export class LivePlayer implements MediaClock {
     );
     const due = this.due();
     const shown = Math.max(0, Math.floor(due));
+    if (this.stats.messageSlackMs.length < LOG_MAX_FRAMES) this.stats.messageSlackMs.push(((start - due) * 1000) / this.format.fps);
     for (let i = 0; i < m.numFrames; i++) {
       const k = start + i;
       this.stats.received++;

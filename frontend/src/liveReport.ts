@@ -19,6 +19,8 @@ export interface LiveFrameStats {
   heldRenders: number;
   /** performance.now() when session frame k was first on screen (or a later one instead, when k was skipped). */
   firstShownAt: number[];
+  /** For each `frames` message as the page read it: how long before its first frame was due (ms; < 0: already due). */
+  messageSlackMs: number[];
 }
 
 /** The live session as `window.__gesticulate.live()` gives it (livePanel.ts). */

@@ -31,6 +31,7 @@ describe("LivePlayer", () => {
     setNow(900);
     player.add(0, frames(0, 30));
     expect(player.pick()).toBeNull(); // nothing is due before 1 s
+    expect(player.stats.messageSlackMs[0]).toBeCloseTo(100, 6); // frame 0 is due 100 ms later
     setNow(1000 + 10.5 * (1000 / 30));
     expect(shownRootX(player)).toBeCloseTo(10.5, 4);
     player.rendered();
