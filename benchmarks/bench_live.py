@@ -15,8 +15,14 @@ Beside them, a thread asks GET /api/health every 0.25 s: p50/p95/max in the same
 memory (RSS) is sampled every 10 s. The machine is shared: the load average is printed at the start
 and end of each run, and the CPU time other processes took in it.
 
+``--quality`` instead runs the engine in this process (no server, draws as soon as frames are ready)
+on the speech for each DDIM step count of ``--quality-steps``, 3 seeds each, beside the batch take
+of the same speech (the model's 20 steps): seconds per draw, and the motion's wrist speed,
+amplitude, acceleration (jitter shows there first) and speech energy-wrist speed correlation
+(``evaluation.generator_metrics``): what fewer steps cost the motion.
+
 Usage: python benchmarks/bench_live.py [--sessions 1 4] [--seconds 40] [--soak 600] [--beat2] [--json out.json]
-       [--delay 1.3] [--steps 8]
+       [--delay 1.3] [--steps 8] [--quality --quality-steps 20 8 6]
 """
 
 from __future__ import annotations
@@ -225,6 +231,53 @@ def run(base: str, server_pid: int, n: int, seconds: float, beat2: bool, soak: b
             "cpu_cores_ours": round(ours / wall, 2), "cpu_cores_others": round(others / wall, 2), "rss_mb": rss}
 
 
+def quality(samples: np.ndarray, steps_list: list[int], seeds: int = 3) -> list[dict[str, Any]]:
+    from gesticulate.audio.decode import DecodedAudio
+    from gesticulate.audio.features import audio_features, energy
+    from gesticulate.evaluation.generator_metrics import energy_speed_correlation, wrist_acceleration, wrist_stats
+    from gesticulate.motion.motion import Motion
+    from gesticulate.pipeline import SynthesisRequest, Synthesizer
+    from gesticulate.pipeline.live import LiveConfig, LiveRequest, LiveSession
+
+    synth = Synthesizer.load(threads=2)
+    log_energy = energy(audio_features(samples, RATE, FPS))
+    pcm = (np.clip(samples, -1, 1) * 32767).astype("<i2").tobytes()
+
+    def scores(motion: Motion) -> dict[str, float]:
+        pos = motion.positions()
+        speed, amplitude = wrist_stats(pos)
+        return {"wrist_speed": speed, "wrist_amplitude": amplitude, "wrist_accel": wrist_acceleration(pos),
+                "energy_speed_r": energy_speed_correlation(log_energy, pos)}
+
+    rows = []
+    batch = [scores(synth.synthesize(DecodedAudio(samples, RATE, "wav", "pcm_s16le", RATE, 1),
+                                     SynthesisRequest("excited", seed=seed)).motion) for seed in range(seeds)]
+    rows.append({"run": "batch take, 20 steps", **{k: round(float(np.mean([b[k] for b in batch])), 3) for k in batch[0]}})
+    for steps in steps_list:
+        got, draw_s = [], []
+        for seed in range(seeds):
+            session = LiveSession(synth, LiveRequest("excited", seed, False), LiveConfig(steps=steps))
+            parts = []
+            for i in range(0, len(pcm), CHUNK * 2 * 10):
+                session.feed(pcm[i : i + CHUNK * 2 * 10])
+                while session.can_draw():
+                    drawn = session.draw()
+                    if drawn is not None:
+                        parts.append(drawn.motion)
+            session.stopping = True
+            while session.can_draw():
+                drawn = session.draw()
+                if drawn is not None:
+                    parts.append(drawn.motion)
+            motion = Motion(parts[0].skeleton, FPS, np.concatenate([p.root_positions for p in parts]),
+                            np.concatenate([p.rotations for p in parts]), {})
+            got.append(scores(motion))
+            draw_s.append(session.timings["sample"] / session.timings["draws"])
+        rows.append({"run": f"live, {steps} steps", "sample_s_per_draw": round(float(np.mean(draw_s)), 3),
+                     **{k: round(float(np.mean([g[k] for g in got])), 3) for k in got[0]}})
+    return rows
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sessions", type=int, nargs="+", default=[1, 4])
@@ -233,8 +286,19 @@ def main() -> int:
     ap.add_argument("--beat2", action="store_true", help="the BEAT2 take's speech instead of espeak-ng")
     ap.add_argument("--delay", type=float, help="GESTICULATE_LIVE_DELAY for the server")
     ap.add_argument("--steps", type=int, help="GESTICULATE_LIVE_STEPS for the server")
+    ap.add_argument("--quality", action="store_true", help="motion statistics per DDIM step count, in process")
+    ap.add_argument("--quality-steps", type=int, nargs="+", default=[20, 8, 6])
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
+    if args.quality:
+        load0 = os.getloadavg()
+        rows = quality(speech(args.seconds, args.beat2), args.quality_steps)
+        print(f"load {[round(x, 2) for x in load0]} -> {[round(x, 2) for x in os.getloadavg()]}")
+        for row in rows:
+            print(row)
+        if args.json:
+            args.json.write_text(json.dumps({"quality": rows}, indent=1))
+        return 0
     port = _free_port()
     base = f"http://{HOST}:{port}"
     report: dict[str, Any] = {"runs": []}

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
+import signal
 import struct
 import threading
 import time
@@ -18,7 +20,7 @@ from fastapi.testclient import TestClient
 
 from gesticulate.constants import FPS
 from gesticulate.pipeline.synthesize import frames_for
-from gesticulate.server.live_process import FRAMES, FRAMES_HEAD, Slot
+from gesticulate.server.live_process import CRASHED, FRAMES, FRAMES_HEAD, Slot
 from gesticulate.server.routes.live import _in_time
 from tests.server.helpers import SENTENCE, espeak, resample_linear, wav_samples
 
@@ -240,6 +242,26 @@ def test_a_dropped_connection_frees_the_session_and_keeps_the_take(client: TestC
     # Another session works as before.
     with client.websocket_connect("/api/live") as ws:
         ready(ws, save=False)
+        ws.send_text(json.dumps({"type": "stop"}))
+        assert until_closed(ws)[1] == 1000
+
+
+def test_a_crashed_live_process_fails_the_take_and_is_replaced(client: TestClient, voice: np.ndarray) -> None:
+    live = client.app.state.live  # type: ignore[attr-defined]
+    wait_idle(client)
+    with client.websocket_connect("/api/live") as ws:
+        ready(ws)
+        pid = live.pid
+        stream(ws, voice[:RATE])
+        os.kill(pid, signal.SIGKILL)
+        messages, code = until_closed(ws)
+    assert code == 1011 and messages[-1] == {"type": "error", "message": CRASHED}
+    wait_idle(client)
+    newest = client.get("/api/takes").json()["takes"][0]
+    assert newest["filename"] == "live" and newest["status"] == "failed" and newest["error"] == CRASHED
+    with client.websocket_connect("/api/live") as ws:  # a new process
+        ready(ws, save=False)
+        assert live.pid not in (None, pid)
         ws.send_text(json.dumps({"type": "stop"}))
         assert until_closed(ws)[1] == 1000
 

@@ -58,7 +58,7 @@ READY, FRAMES, TEXT, END, FAILED = 10, 11, 12, 13, 14
 NICENESS = 5
 AUDIO_PART = "live-audio.wav.tmp"  # the store's recovery removes a take's *.tmp files
 MOTION_PART = "live-motion.f32.tmp"
-CRASHED = "live mode stopped unexpectedly on the server; what was made is kept if it was to be saved"
+CRASHED = "live mode stopped unexpectedly on the server: this session could not be saved"
 BUSY = "the server cannot take more live audio now: try again in a moment"
 START_TIMEOUT_S = 120.0  # the first session waits this long at most for the models to load
 

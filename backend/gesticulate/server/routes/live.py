@@ -101,7 +101,7 @@ async def live(websocket: WebSocket, host: LiveDep, settings: LiveSettingsDep, s
     try:
         start = await _first_message(websocket)
         if host is None:
-            raise Refusal(CLOSE_BUSY, "live mode is off on this server", retry_after=3600)
+            raise Refusal(CLOSE_BUSY, "live mode is off on this server")
         slot = host.admit()
         if slot is None:
             wait = host.retry_after()
