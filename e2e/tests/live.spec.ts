@@ -71,6 +71,7 @@ test("live: speak, the character moves with the voice, stop, the take is in the 
   expect((await bvh.text()).startsWith("HIERARCHY")).toBe(true);
   const motion = (await (await page.request.get(`/api/takes/${takeId}/motion`)).json()) as { frames: unknown[]; fps: number };
   expect(motion.frames.length).toBeGreaterThan(30);
+  await page.screenshot({ path: test.info().outputPath("live-saved.png") });
   await page.locator("#show-takes").click();
   await expect(page.locator(`#take-list button.take[data-id="${takeId}"]`)).toBeVisible();
   // Replayable: it plays on its audio clock like any take.
