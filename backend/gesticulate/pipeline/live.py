@@ -44,16 +44,17 @@ from numpy.typing import NDArray
 from gesticulate.audio.decode import DEFAULT_SAMPLE_RATE
 from gesticulate.audio.features import FEATURE_DIM, audio_features, normalize
 from gesticulate.blending.clips import Clip, adopt_generated, held_mask, known_frames
-from gesticulate.blending.crossfade import crossfade_seams
+from gesticulate.blending.crossfade import crossfade_seams, fade_weights
 from gesticulate.constants import FPS
 from gesticulate.diffusion.representation import upper_body_channels
 from gesticulate.diffusion.sampler import Conditions
 from gesticulate.formats.motion_json import motion_to_json
+from gesticulate.motion.filters import smooth_in_time
 from gesticulate.motion.motion import Motion
 from gesticulate.pipeline.compose import keep_torso_lean, place_clips
 from gesticulate.pipeline.conditions import choose_gamma, hold_pauses, speech_frames
 from gesticulate.pipeline.pauses import settle_pauses
-from gesticulate.pipeline.stream import OPEN_WORDS
+from gesticulate.pipeline.stream import OPEN_WORDS, SETTLE_MARGIN
 from gesticulate.pipeline.synthesize import MAX_STYLE_CHARS, Synthesizer, frames_for
 from gesticulate.retrieval.inference import Placement
 from gesticulate.skeleton import canonical_skeleton
@@ -73,6 +74,8 @@ class LiveConfig:
 
     delay_s: float = 1.3  # the character moves this far behind the voice (the page's playback delay)
     steps: int = 8  # DDIM steps per draw (the batch takes use the model's 20; measured in docs/LIVE.md)
+    hurry_steps: int = 4  # ... for a draw that starts too late to finish by its first frame's deadline
+    follow_plan: bool = True  # fade each draw in from what the one before drew past its frames (LiveSession._follow_plan)
     min_hop_frames: int = 15  # a draw keeps at least this many new frames (0.5 s): a draw costs the same for 1 or 110
     lookahead_s: float = 0.08  # audio a frame's features need after it (librosa's centred 1024-sample frames)
     context_s: float = 0.25  # audio analysed before the first new frame (librosa's frames reach 64 ms back)
@@ -87,8 +90,8 @@ class LiveConfig:
     max_seconds: float = 600.0
 
     def __post_init__(self) -> None:
-        if not (0.2 <= self.delay_s <= 10.0 and 1 <= self.steps <= 200 and self.max_seconds > 0):
-            raise ValueError("delay_s must lie in [0.2, 10], steps in 1..200, max_seconds > 0")
+        if not (0.2 <= self.delay_s <= 10.0 and 1 <= self.steps <= 200 and self.hurry_steps >= 1 and self.max_seconds > 0):
+            raise ValueError("delay_s must lie in [0.2, 10], steps in 1..200, hurry_steps >= 1, max_seconds > 0")
 
 
 @dataclass(frozen=True)
@@ -189,6 +192,7 @@ class LiveSession:
         w, s = gen.cfg.window, gen.cfg.seed_frames
         self.window, self.seed_frames = w, s
         self.tail = gen.seed_features(None)  # the last ``s`` frames drawn: the next window's seed
+        self.plan = np.zeros((0, gen.feature_dim), np.float32)  # what the last window drew after its kept frames
         history = int(cfg.history_s * FPS)
         self.joined = Ring(history, (gen.feature_dim,))  # drawn, units joined, pauses not settled
         self.speaking = Ring(history, (), bool)
@@ -257,8 +261,8 @@ class LiveSession:
 
     # --- drawing (the drawing thread) -------------------------------------------------------------------------------
 
-    def draw(self) -> Drawn | None:
-        """The next frames: every frame ready, in windows of at most ``window - seed`` new frames."""
+    def draw(self, hurry: bool = False) -> Drawn | None:
+        """The next frames: every frame ready, at most ``window - seed``; ``hurry``: with ``hurry_steps``."""
         g = self.drawn_to
         stop = self.ready_frames()
         if stop <= g:
@@ -282,9 +286,12 @@ class LiveSession:
         known = known_all[lo - base : lo - base + w].copy()
         mask = mask_all[lo - base : lo - base + w].copy()
         known[:s], mask[:s] = self.tail, True
-        win = gen.sample_window(known, mask, cond, 0, self.config.steps, self.rng)
+        steps = min(self.config.hurry_steps, self.config.steps) if hurry else self.config.steps
+        win = gen.sample_window(known, mask, cond, 0, steps, self.rng)
         t2 = time.perf_counter()
+        win = self._follow_plan(win, g, stop, mask)
         self.tail = win[stop - lo - s : stop - lo].copy()
+        self.plan = win[stop - lo :].copy()
         timeline = np.zeros((end - base, gen.feature_dim), np.float32)
         timeline[lo - base + s : lo - base + w] = win[s:]
         if local:
@@ -292,8 +299,8 @@ class LiveSession:
             # ones, then the cross-fades at its ends (eq. 25).
             leaned, turned = keep_torso_lean(gen, timeline, local)
             timeline = crossfade_seams(leaned, adopt_generated(turned, leaned, self.channels))
-        new = timeline[g - base : stop - base]
         fixed = held_mask(local, end - base)[g - base : stop - base]
+        new = self._smoothed_edge(g, timeline[g - base : stop - base], fixed)
         motion = self._settled(g, new, self._speaking(g, stop), fixed)
         with self.lock:
             self.drawn_to = stop
@@ -303,7 +310,36 @@ class LiveSession:
         for stage, seconds in (("features", t1 - t0), ("sample", t2 - t1), ("join", time.perf_counter() - t2)):
             self.timings[stage] = self.timings.get(stage, 0.0) + seconds
         self.timings["draws"] = self.timings.get("draws", 0) + 1
+        self.timings["hurried"] = self.timings.get("hurried", 0) + int(hurry)
         return Drawn(g, motion)
+
+    def _smoothed_edge(self, g: int, new: Array, held: NDArray[np.bool_]) -> Array:
+        """The new frames low-passed as the sampler smooths a window, across the join with the frames before them
+        (the plan after them as the right-hand context); held frames stay as given."""
+        sigma = self.synth.generator.cfg.smooth_frames
+        r = int(np.ceil(3 * sigma))
+        before = self.joined.get(max(self.joined.start, g - r), g)
+        x = np.concatenate([before, new, self.plan[:r]])
+        smooth = smooth_in_time(x[None], sigma)[0, len(before) : len(before) + len(new)].astype(np.float32)
+        return np.where(held[:, None], new, smooth)
+
+    def _follow_plan(self, win: Array, g: int, stop: int, held: NDArray[np.bool_]) -> Array:
+        """The new frames faded from what the window before drew for them (its plan) into what this one draws.
+
+        A window's first frames after its seed turn towards the gesture it starts, so a window every
+        0.5 s would turn every 0.5 s (measured: wrist acceleration 830 cm/s^2 with draws of 15 frames, 440
+        with 110, the batch take 360); faded, the motion goes on from the plan and arrives at the new draw.
+        Held frames (a unit's core) stay as given.
+        """
+        n = min(stop - g, len(self.plan))
+        if n <= 0 or not self.config.follow_plan:
+            return win
+        s = self.seed_frames
+        a = fade_weights(n)[:, None]  # 0 -> 1: from the plan to the new draw
+        out = win.copy()
+        part = out[s : s + n]
+        out[s : s + n] = np.where(held[s : s + n], part, (1.0 - a) * self.plan[:n] + a * part)
+        return out
 
     def analyse(self) -> None:
         """Speech features and voice activity of every frame ready (ahead of the drawing: units are retrieved on them)."""
@@ -367,12 +403,18 @@ class LiveSession:
         return Conditions(audio, text, self.embedding, 0.0 if self.gamma is None else self.gamma)
 
     def _settled(self, g: int, new: Array, speaking: NDArray[np.bool_], fixed: NDArray[np.bool_]) -> Motion:
-        """The new frames with their pauses settled against the motion before them, decoded."""
+        """The new frames with their pauses settled against the motion before them and the plan after them, decoded.
+
+        The plan stands in for the motion still to come (the slow average is centred): without it each draw's
+        last frames settled towards a one-sided average that the next draw's first frames no longer see.
+        """
         h0 = self.joined.start
-        feats = np.concatenate([self.joined.get(h0, g), new])
-        speak = np.concatenate([self.speaking.get(h0, g), speaking])
-        hold = np.concatenate([self.fixed.get(h0, g), fixed])
-        settled = settle_pauses(feats, speak, hold, FPS)[-len(new) :]
+        ahead = self.plan[:SETTLE_MARGIN]
+        stop = g + len(new)
+        feats = np.concatenate([self.joined.get(h0, g), new, ahead])
+        speak = np.concatenate([self.speaking.get(h0, g), speaking, self._speaking(stop, stop + len(ahead))])
+        hold = np.concatenate([self.fixed.get(h0, g), fixed, np.zeros(len(ahead), bool)])
+        settled = settle_pauses(feats, speak, hold, FPS)[len(feats) - len(ahead) - len(new) : len(feats) - len(ahead)]
         self.joined.append(new)
         self.speaking.append(speaking)
         self.fixed.append(fixed)
@@ -613,11 +655,13 @@ class LiveEngine:
             if rank == 2:
                 session.analyse()
                 continue
-            if session.deadline() - time.monotonic() < DRAW_MARGIN_S:
+            slack = session.deadline() - time.monotonic()
+            if slack < DRAW_MARGIN_S:
                 with self._cond:
                     self._hold_hearing_until = time.monotonic() + HOLD_HEARING_S
             t0 = time.perf_counter()
-            drawn = session.draw()
+            # Too late to make it at full quality: fewer steps, so the frames still come and the next draws catch up.
+            drawn = session.draw(hurry=slack < self._draw_s and not session.stopping)
             self._draw_s = 0.8 * self._draw_s + 0.2 * (time.perf_counter() - t0)
             if drawn is not None and self._heard(sid):
                 self.emit(sid, "frames", {"start": drawn.start, "frames": drawn.frames()})
