@@ -267,7 +267,7 @@ def test_a_crashed_live_process_fails_the_take_and_is_replaced(client: TestClien
 
 
 def test_frames_past_their_deadline_are_dropped_not_queued() -> None:
-    """A slow or paused page: what can no longer be shown in time leaves the queue, and a late message is trimmed."""
+    """A slow or paused page: what can no longer be shown in time leaves the queue and is not sent."""
     import asyncio
 
     loop = asyncio.new_event_loop()
@@ -283,11 +283,9 @@ def test_frames_past_their_deadline_are_dropped_not_queued() -> None:
         slot.push(FRAMES, record(600, 15))  # due in 11 s
         assert [struct.unpack_from("<I", p)[0] for _, p in slot.inbox] == [270, 285, 600]
         assert slot.dropped_frames == 270
-        trimmed = _in_time(slot, record(266, 30))  # frames 266..295: the first ones are already due
-        assert trimmed is not None
-        msg = json.loads(trimmed)
-        assert 266 < msg["start"] <= 271 and msg["start"] + len(msg["frames"]) == 296
-        assert msg["frames"][0]["root"][2] == msg["start"] - 266
+        partly = _in_time(slot, record(266, 30))  # frames 266..295: the first ones are late, the page skips them
+        assert partly is not None and json.loads(partly)["start"] == 266
         assert _in_time(slot, record(0, 30)) is None
+        assert slot.dropped_frames == 300
     finally:
         loop.close()

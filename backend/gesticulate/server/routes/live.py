@@ -4,7 +4,8 @@ The connection's coroutine only checks and passes records on: the audio to the l
 (server/live_process.py), its messages back. Every refusal is a message the page can show and a
 close code (origin 1008 before anything is sent; format 1003; size 1009; pace 1008; too many
 sessions 1013 with ``retryAfter``; malformed 4400; over the time limit 4408, after the take).
-Frames that can no longer reach the page before their deadline are dropped here, never queued.
+A frames message that can no longer reach the page before its last frame's deadline is dropped
+here, never queued.
 """
 
 from __future__ import annotations
@@ -14,7 +15,6 @@ import contextlib
 import functools
 import json
 import logging
-import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -264,21 +264,16 @@ async def _send_loop(websocket: WebSocket, slot: Slot) -> dict[str, Any]:
 
 
 def _in_time(slot: Slot, payload: bytes) -> str | None:
-    """A frames message with only the frames that can still be shown in time (None: none can)."""
+    """A frames message's text, or None when even its last frame is past its deadline (dropped).
+
+    A message partly late goes out whole: the page skips the frames it is too late for, and the event loop
+    never parses the frames (a message is up to 110 frames of JSON).
+    """
     start, count = FRAMES_HEAD.unpack_from(payload)
-    now = time.monotonic()
-    if slot.deadline(start + count - 1) < now:
+    if slot.deadline(start + count - 1) < time.monotonic():
         slot.dropped_frames += count
         return None
-    text = payload[FRAMES_HEAD.size :].decode()
-    if slot.deadline(start) >= now:
-        return text
-    first = math.ceil((now - slot.deadline(0)) * FPS)  # the first frame still due
-    msg = json.loads(text)
-    msg["frames"] = msg["frames"][first - start :]
-    slot.dropped_frames += first - start
-    msg["start"] = first
-    return json.dumps(msg, separators=(",", ":"))
+    return payload[FRAMES_HEAD.size :].decode()
 
 
 async def _refuse(websocket: WebSocket, refusal: Refusal) -> None:
