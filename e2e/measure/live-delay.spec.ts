@@ -90,16 +90,18 @@ async function speak(page: Page): Promise<{ report: LiveReport; saved: boolean; 
   }
   const renderFps = ((await state(page)).renderCount - r0) / ((Date.now() - t0) / 1000);
   const r = await report(page);
-  await page.locator("#live").click();
+  // Stop it (unless the server already ended it: the time limit, a fault; a click would start another).
+  if ((await state(page)).live === "live") await page.locator("#live").click();
   await expect.poll(async () => (await state(page)).live, { timeout: 120_000 }).not.toBe("stopping");
-  return { report: r, saved: (await state(page)).live === "saved", renderFps, heapMiB };
+  const end = await report(page);
+  return { report: { ...r, state: end.state, text: end.text, takeId: end.takeId }, saved: end.state === "saved", renderFps, heapMiB };
 }
 
 function figures(r: LiveReport, saved: boolean, renderFps: number, heapMiB: readonly number[]) {
   const d = delays(r);
   const f = r.frames;
   return {
-    renderFps: Number(renderFps.toFixed(1)), heapMiB: heapMiB.map((v) => Number(v.toFixed(1))), session: r.session, delaySeconds: r.delaySeconds, spokeS: r.samplesSent / 16000, saved, words: r.words.length,
+    renderFps: Number(renderFps.toFixed(1)), heapMiB: heapMiB.map((v) => Number(v.toFixed(1))), session: r.session, end: r.text, delaySeconds: r.delaySeconds, spokeS: r.samplesSent / 16000, saved, words: r.words.length,
     framesReceived: f?.received ?? 0, framesLate: f?.late ?? 0, framesEarly: f?.early ?? 0, heldRenders: f?.heldRenders ?? 0,
     messageSlackMs: quantiles(f?.messageSlackMs ?? []),
     firstFrameAfterReadyS: r.readyAt !== null && f && f.firstShownAt.length ? ((f.firstShownAt[0] as number) - r.readyAt) / 1000 : null,
