@@ -21,8 +21,8 @@ import { AUDIO_CONSTRAINTS } from "./recorder";
 
 /** Loudness is kept per this many session samples (10 ms). */
 export const ENVELOPE_BLOCK = LIVE_SAMPLE_RATE / 100;
-/** How long the page waits for the server to finish after `stop` (s). */
-const STOP_TIMEOUT_S = 60;
+/** How long the page waits for the server to finish after `stop` (s): a 10-minute session on a busy machine took 83 s. */
+const STOP_TIMEOUT_S = 180;
 /** How long the page waits for `ready` (the server loads its models at its first session) (s). */
 const READY_TIMEOUT_S = 40;
 /** Loudness values kept (an hour of 10 ms blocks; then no more are kept). */
