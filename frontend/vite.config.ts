@@ -13,7 +13,7 @@ export default defineConfig({
   server: {
     fs: { allow: [".", sharedDir] },
     // `npm run dev` talks to a locally running backend (gesticulate serve --port 8000).
-    proxy: { "/api": "http://127.0.0.1:8000" },
+    proxy: { "/api": { target: "http://127.0.0.1:8000", ws: true } },  // ws: live mode's /api/live
   },
   build: {
     outDir: "dist",
