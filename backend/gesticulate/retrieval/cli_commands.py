@@ -4,6 +4,7 @@ and the semantic evaluation on the BEAT2 take (labels against placements)."""
 from __future__ import annotations
 
 import json
+import shutil
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -11,11 +12,13 @@ from pathlib import Path
 import numpy as np
 
 from gesticulate.paths import REPO_ROOT
+from gesticulate.retrieval.config import TextTuneConfig
 from gesticulate.retrieval.data import BUILD_DIR, RetrievalData
 
 RUNS_DIR = BUILD_DIR / "runs"
 OLD_MODEL_DIR = REPO_ROOT / "build" / "retrieval-old"  # a copy of the previous models/retrieval, for its row
 BEAT2_TAKE = "2_scott_0_1_1"
+TUNE_TEXT = TextTuneConfig()  # the full model's MiniLM tuning by default
 LABEL_TOLERANCE_S = 0.6  # a placement's word within this of a labelled word counts for it
 
 
@@ -27,11 +30,30 @@ def _data(workers: int) -> RetrievalData:
     return load()
 
 
+def tune_text(run: Path, data: RetrievalData, cfg: TextTuneConfig) -> dict[str, float]:
+    """The tuned MiniLM of a run (``retrieval/text_tuning.py``) into ``run/text``; kept where it is there already."""
+    from gesticulate.retrieval.inference import HEAD_NPZ, TEXT_DIR
+    from gesticulate.retrieval.text_tuning import export_text, tune
+
+    if (run / TEXT_DIR).is_dir():
+        path = run / TEXT_DIR / "tune_result.json"
+        return json.loads(path.read_text()) if path.is_file() else {}
+    work = run.parent / f"{run.name}-text"
+    res = tune(data, work, cfg)
+    export_text(work / "hf", run / TEXT_DIR)
+    for name in ("tune_config.json", "tune_result.json", HEAD_NPZ):
+        shutil.copy(work / name, run / TEXT_DIR / name)
+    return res
+
+
 def train_all(minutes: float, steps: int, ablation_minutes: float, ablation_steps: int, ablations: list[str],
-              threads: int = 2, workers: int = 2, ablation_width: int = 0, resume: bool = True) -> dict[str, dict[str, float]]:
+              threads: int = 2, workers: int = 2, ablation_width: int = 0, resume: bool = True,
+              text: TextTuneConfig | None = TUNE_TEXT, init: Path | None = None) -> dict[str, dict[str, float]]:
     """Train the full model (exported to models/retrieval) and each ablation with the short budget.
 
-    A run interrupted midway resumes from its last checkpoint (``resume``)."""
+    The full model first tunes its MiniLM (``text``; None: the shared MiniLM's features), then trains its towers
+    on the tuned features, from ``init``'s weights where given. A run interrupted midway resumes from its last
+    checkpoint (``resume``)."""
     from gesticulate.retrieval.config import ModelConfig, RetrievalConfig, TrainConfig, ablation
     from gesticulate.retrieval.evaluate import evaluate_model
     from gesticulate.retrieval.export import OUT_DIR, export, export_onnx
@@ -45,7 +67,10 @@ def train_all(minutes: float, steps: int, ablation_minutes: float, ablation_step
     base = RetrievalConfig(model=ModelConfig(n_keywords=len(data.types), n_types=len(data.types)),
                            train=TrainConfig(minutes=minutes, max_steps=steps, threads=threads))
     if minutes > 0:
-        res = train(base, data, RUNS_DIR / "full", resume=resume)
+        if text is not None:
+            tuned = tune_text(RUNS_DIR / "full", data, replace(text, threads=threads))
+            print(f"text: {tuned}", flush=True)
+        res = train(base, data, RUNS_DIR / "full", resume=resume, init=init)
         export(RUNS_DIR / "full", data, OUT_DIR)
         report = evaluate_model(OUT_DIR, data)
         (OUT_DIR / "threshold.json").write_text(json.dumps(report["gesture"], indent=1) + "\n")
@@ -69,6 +94,25 @@ def train_all(minutes: float, steps: int, ablation_minutes: float, ablation_step
     return done
 
 
+def evaluate_cached(model_dir: Path, data: RetrievalData) -> dict[str, object]:
+    """``evaluate_model``, kept in ``model_dir/eval.json`` with the checksum of the encoders it measured: the
+    evaluation is deterministic, so an ablation that was not retrained is not measured again."""
+    import zlib
+
+    from gesticulate.retrieval.evaluate import evaluate_model
+    from gesticulate.retrieval.export import MOTION_ONNX, SPEECH_ONNX
+
+    crc = zlib.crc32(b"".join((model_dir / name).read_bytes() for name in (SPEECH_ONNX, MOTION_ONNX)))
+    path = model_dir / "eval.json"
+    if path.is_file():
+        doc = json.loads(path.read_text())
+        if doc.get("crc") == crc:
+            return dict(doc["report"])
+    report = evaluate_model(model_dir, data)
+    path.write_text(json.dumps({"crc": crc, "report": report}) + "\n")
+    return report
+
+
 def eval_all(asr_items: int = 0) -> dict[str, object]:
     from gesticulate.retrieval.evaluate import baselines, evaluate_model, load_transcripts, transcribe
     from gesticulate.retrieval.export import OUT_DIR
@@ -80,7 +124,7 @@ def eval_all(asr_items: int = 0) -> dict[str, object]:
     table5: dict[str, object] = {}
     for run in sorted(RUNS_DIR.glob("*/onnx")):
         if run.parent.name != "full":
-            table5[run.parent.name] = evaluate_model(run, data)
+            table5[run.parent.name] = evaluate_cached(run, data)
     test = [it for it in data.items if it.split == "test"]
     return {
         "table1": table1, "table5": table5, "runtime": query_cost(data),
@@ -118,6 +162,8 @@ def format_tables(r: dict) -> str:
         if k in t1:
             lines.append(row(label, t1[k]))
     ours = t1["ours"]
+    if "text_classifier" in ours:
+        lines.append(row("ours, tuned MiniLM's classifier alone", ours["text_classifier"]))
     lines.append(row("ours without hubness correction", ours["no_hub_correction"]))
     lines.append(row("ours, unit cosine only (no type points)", ours["unit_cosine_only"]))
     lines.append(row("ours, keyword-gated", ours["keyword_gated"]))
@@ -229,3 +275,25 @@ def eval_semantic(data_root: Path, words_from: str = "recognised") -> dict[str, 
                     "score": round(p.score, 3)} for p in placed],
         "labelled": [{"time": round(t, 2), "type": ty} for t, ty in labels],
     }
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The full model from a warm start (``--init``, a run folder of the same architecture), which
+    ``gesticulate train retrieval`` does not offer: ``python -m gesticulate.retrieval.cli_commands --init DIR``."""
+    import argparse
+
+    p = argparse.ArgumentParser(description=main.__doc__)
+    p.add_argument("--minutes", type=float, default=20.0, help="the towers' budget")
+    p.add_argument("--steps", type=int, default=4000)
+    p.add_argument("--text-minutes", type=float, default=TextTuneConfig().minutes, help="the MiniLM tuning's budget")
+    p.add_argument("--text-epochs", type=float, default=TextTuneConfig().epochs)
+    p.add_argument("--init", type=Path, default=None)
+    p.add_argument("--threads", type=int, default=1)
+    a = p.parse_args(argv)
+    text = replace(TextTuneConfig(), minutes=a.text_minutes, epochs=a.text_epochs)
+    print(json.dumps(train_all(a.minutes, a.steps, 0.0, 0, [], threads=a.threads, text=text, init=a.init)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

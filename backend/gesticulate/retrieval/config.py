@@ -76,6 +76,24 @@ class TrainConfig:
 
 
 @dataclass(frozen=True)
+class TextTuneConfig:
+    """Fine-tuning of the full model's MiniLM as a type classifier (``retrieval/text_tuning.py``)."""
+
+    epochs: float = 6.0
+    minutes: float = 15.0  # wall-clock bound; the cosine schedule follows the step budget of ``epochs``
+    batch: int = 32
+    lr: float = 1e-4  # the encoder's
+    head_lr: float = 2e-3
+    weight_decay: float = 0.01
+    label_smoothing: float = 0.1
+    word_drop: float = 0.1
+    p_transcript: float = 0.5  # lower case, no punctuation
+    p_window: float = 0.3  # cut to a run-time window (around the keyword for a gesture sentence)
+    seed: int = 0
+    threads: int = 1
+
+
+@dataclass(frozen=True)
 class RetrievalConfig:
     name: str = "full"
     model: ModelConfig = field(default_factory=ModelConfig)

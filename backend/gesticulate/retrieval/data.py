@@ -259,6 +259,33 @@ def build(workers: int = 2, out: Path = BUILD_DIR, limit: int | None = None) -> 
     return out
 
 
+def with_model_text(data: RetrievalData, model_dir: Path, cache: Path = BUILD_DIR) -> RetrievalData:
+    """``data`` with its sentence and word features from the model's own tuned MiniLM (``inference.TEXT_DIR``), as
+    the retriever computes them at run time; unchanged for a model that reads the shared MiniLM's features.
+    Cached per encoder file (by its checksum) under ``cache``."""
+    from dataclasses import replace
+
+    from gesticulate.retrieval.inference import TEXT_DIR, model_text_encoder
+    from gesticulate.text.export import ONNX_NAME
+
+    enc = model_text_encoder(model_dir)
+    if enc is None:
+        return data
+    crc = zlib.crc32((model_dir / TEXT_DIR / ONNX_NAME).read_bytes())
+    path = cache / f"text-{crc:08x}.npz"
+    if path.is_file():
+        with np.load(path) as z:
+            sent, flat, lens = z["sent_emb"], z["word_vecs"], z["word_len"]
+    else:
+        sent = enc.embed(data.sentences)
+        vecs = [enc.word_features(normalize_text(s)) if normalize_text(s) else np.zeros((0, 384), np.float32)
+                for s in data.sentences]
+        flat, lens = np.concatenate(vecs).astype(np.float16), np.array([len(v) for v in vecs])
+        cache.mkdir(parents=True, exist_ok=True)
+        np.savez(path, sent_emb=sent, word_vecs=flat, word_len=lens)
+    return replace(data, sent_emb=sent, word_vecs=[w.astype(np.float32) for w in _split(flat, lens)])
+
+
 def _split(flat: NDArray, lengths: NDArray) -> list[NDArray]:
     return np.split(flat, np.cumsum(lengths)[:-1]) if len(lengths) else []
 

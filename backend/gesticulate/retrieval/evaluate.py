@@ -28,8 +28,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesticulate.retrieval.batches import MotionStats, pair_unit, sample
-from gesticulate.retrieval.data import BUILD_DIR, NULL, RetrievalData, audio_path, load_speech
-from gesticulate.retrieval.inference import KeywordIndex, SpeechQueryEncoder
+from gesticulate.retrieval.data import BUILD_DIR, NULL, RetrievalData, audio_path, load_speech, with_model_text
+from gesticulate.retrieval.inference import HEAD_NPZ, TEXT_DIR, KeywordIndex, SpeechQueryEncoder, model_text_encoder
+from gesticulate.text.encoder import TextEncoder
 from gesticulate.transcript.words import Word, normalize_word
 
 FRAME_SAMPLES = 5000
@@ -77,13 +78,13 @@ def load_type_points(model_dir: Path) -> NDArray[np.float32] | None:
 
 def encode_queries(
     speech: SpeechQueryEncoder, data: RetrievalData, items: list[int], keywords: KeywordIndex, noisy: bool = False,
-    transcripts: dict[int, list[Word]] | None = None, stretch: bool = False,
+    transcripts: dict[int, list[Word]] | None = None, stretch: bool = False, text_enc: TextEncoder | None = None,
 ) -> tuple[list[NDArray], NDArray]:
     """Frame and segment embeddings of each query at its own length, or (``stretch``, frame level) stretched to
-    the unit of its type nearest in length: that unit's length must not reach the segment level."""
+    the unit of its type nearest in length: that unit's length must not reach the segment level. ``transcripts``
+    are encoded by ``text_enc`` (default: the shared MiniLM)."""
     stats = _identity_stats(data.motion[0].shape[1])
-    text_enc = None
-    if transcripts is not None:
+    if transcripts is not None and text_enc is None:
         from gesticulate.text.encoder import default_encoder
 
         text_enc = default_encoder()
@@ -246,6 +247,8 @@ def evaluate_model(model_dir: Path, data: RetrievalData, seed: int = 0, robustne
     from gesticulate.retrieval.config import RetrievalConfig
 
     cfg = RetrievalConfig.load(model_dir / "config.json")
+    data = with_model_text(data, model_dir)
+    text_enc = model_text_encoder(model_dir)
     keywords = KeywordIndex(data.type_keywords if cfg.model.n_keywords else [])
     test = [i for i, it in enumerate(data.items) if it.split == "test"]
     typed = [i for i in test if data.items[i].type != NULL]
@@ -282,6 +285,12 @@ def evaluate_model(model_dir: Path, data: RetrievalData, seed: int = 0, robustne
     gated = unit_scores(q_seg) + 1e3 * (kw_hits[:, unit_type] > 0)
     out["keyword_gated"] = type_top1(gated[is_typed], [x for x in labels if x < n_types], unit_type,
                                      np.random.default_rng(seed + 1))
+    head = model_dir / TEXT_DIR / HEAD_NPZ
+    if head.is_file():  # the tuned MiniLM's own classifier on the sentence embedding: the text alone, no towers
+        with np.load(head) as z:
+            logits = data.sent_emb[[data.sentence_of[i] for i in test]] @ z["weight"].T + z["bias"]
+        out["text_classifier"] = type_scores_table(logits[:, :n_types], labels, n_types, np.random.default_rng(seed + 1),
+                                                   fit, logits[:, n_types])
     typed_units = [pair_unit(data, i, None) for i in typed]
     typed_frames, _ = encode_queries(speech, data, typed, keywords, stretch=True)
     out["frame"] = frame_accuracy(typed_frames, m_frames, typed_units, np.random.default_rng(seed))
@@ -294,10 +303,11 @@ def evaluate_model(model_dir: Path, data: RetrievalData, seed: int = 0, robustne
             sub = [i for i in test if i in transcripts]
             sl = [data.label(i) for i in sub]
             ssel = np.array([x < n_types for x in sl])
-            _, asg = encode_queries(speech, data, sub, keywords, transcripts=transcripts)
+            _, asg = encode_queries(speech, data, sub, keywords, transcripts=transcripts, text_enc=text_enc)
             _, csg = encode_queries(speech, data, sub, keywords)
             # The true words through the transcript path (lower case, no punctuation, as Retriever embeds them).
-            _, nsg = encode_queries(speech, data, sub, keywords, transcripts={i: data.words[i] for i in sub})
+            _, nsg = encode_queries(speech, data, sub, keywords, transcripts={i: data.words[i] for i in sub},
+                                    text_enc=text_enc)
             sfit = fit_half(data, sub)
             out["asr_subset"] = {"n": len(sub), "engine": asr_engine(), "asr": tables(asg, ssel, sl, sfit),
                                  "true_text": tables(csg, ssel, sl, sfit), "true_words": tables(nsg, ssel, sl, sfit)}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +13,8 @@ from torch import Tensor, nn
 from gesticulate.paths import MODELS_DIR
 from gesticulate.retrieval.batches import MotionStats
 from gesticulate.retrieval.config import RetrievalConfig
-from gesticulate.retrieval.data import RetrievalData
+from gesticulate.retrieval.data import RetrievalData, with_model_text
+from gesticulate.retrieval.inference import TEXT_DIR
 from gesticulate.retrieval.train import load_model
 
 OUT_DIR = MODELS_DIR / "retrieval"
@@ -107,6 +109,7 @@ def library_embeddings(out: Path, data: RetrievalData) -> None:
     from gesticulate.retrieval.inference import KeywordIndex
 
     cfg = RetrievalConfig.load(out / "config.json")
+    data = with_model_text(data, out)
     keywords = KeywordIndex(data.type_keywords if cfg.model.n_keywords else [])
     hub = hub_bias(SpeechQueryEncoder(out / SPEECH_ONNX), data, seg16.astype(np.float32), keywords)
     null = np.load(out / NULL_NPY)
@@ -143,4 +146,7 @@ def units_doc(units: list, data: RetrievalData) -> dict:
 
 def export(folder: Path, data: RetrievalData, out: Path = OUT_DIR) -> None:
     export_onnx(folder, out)
+    shutil.rmtree(out / TEXT_DIR, ignore_errors=True)
+    if (folder / TEXT_DIR).is_dir():  # the run's tuned MiniLM: the speech encoder reads its features
+        shutil.copytree(folder / TEXT_DIR, out / TEXT_DIR)
     library_embeddings(out, data)

@@ -36,6 +36,8 @@ WINDOW_WORDS = (3, 5, 7)
 TAIL_S = 0.3  # audio kept after the window's last word (training clips end in a short silence)
 MIN_GAP_S = 1.5  # between one unit's end and the next one's start
 SIDE_WORDS = {"left": "left", "right": "right"}
+TEXT_DIR = "text"  # the model's own tuned MiniLM (retrieval/text_tuning.py), beside its encoders
+HEAD_NPZ = "head.npz"  # in TEXT_DIR: the tuning's classifier over the types and no gesture (evaluation only)
 
 
 @dataclass(frozen=True)
@@ -117,7 +119,9 @@ class Retriever:
     # (models/retrieval/README.md has both rows).
     keyword_gate: bool = False
     min_gap: float = MIN_GAP_S
-    encoder: TextEncoder | None = None  # the MiniLM encoder to share; default: load models/text
+    # The MiniLM encoder to share (default: load models/text); a model with its own tuned MiniLM (``TEXT_DIR``)
+    # encodes its windows with that one instead.
+    encoder: TextEncoder | None = None
     speech: SpeechQueryEncoder = field(init=False, repr=False)
     segment: NDArray[np.float32] = field(init=False, repr=False)
     anchor: NDArray[np.float32] = field(init=False, repr=False)
@@ -142,7 +146,7 @@ class Retriever:
         self.type_index = {t["name"]: i for i, t in enumerate(self.types)}
         if self.margin is None:
             self.margin = float(json.loads((self.model_dir / "threshold.json").read_text())["margin"])
-        self.text = self.encoder if self.encoder is not None else default_encoder()
+        self.text = model_text_encoder(self.model_dir, self.threads) or self.encoder or default_encoder()
         self.keywords = KeywordIndex([tuple(t["keywords"]) for t in self.types])
         self._unit_type = np.array([self.type_index[u["type"]] for u in self.units])
         self._doc = {u["id"]: u for u in self.units}
@@ -230,6 +234,12 @@ class Retriever:
             if score > best_score:
                 best, best_score = i, score
         return best
+
+
+def model_text_encoder(model_dir: Path, threads: int = 1) -> TextEncoder | None:
+    """The model's own tuned text encoder, or None where it reads the shared MiniLM's features."""
+    folder = model_dir / TEXT_DIR
+    return TextEncoder(folder, threads) if folder.is_dir() else None
 
 
 def choose_hands(placed: list[Placement], said: list[Word], units: dict[str, dict]) -> list[Placement]:

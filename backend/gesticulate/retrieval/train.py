@@ -19,7 +19,7 @@ import torch
 
 from gesticulate.retrieval.batches import Batch, MotionStats, make_batch, type_batches
 from gesticulate.retrieval.config import RetrievalConfig
-from gesticulate.retrieval.data import NULL, RetrievalData
+from gesticulate.retrieval.data import NULL, RetrievalData, with_model_text
 from gesticulate.retrieval.inference import KeywordIndex
 from gesticulate.retrieval.losses import bank_infonce, ema_update, total_loss
 from gesticulate.retrieval.model import RetrievalModel
@@ -56,8 +56,12 @@ def keyword_index(cfg: RetrievalConfig, data: RetrievalData) -> KeywordIndex:
     return KeywordIndex(data.type_keywords if cfg.model.n_keywords else [])
 
 
-def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int = 50, resume: bool = False) -> TrainResult:
+def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int = 50, resume: bool = False,
+          init: Path | None = None) -> TrainResult:
+    """Train into ``out`` (its tuned MiniLM in ``out/text``, if any, gives the text features); ``resume`` continues
+    from ``out``'s last checkpoint, else ``init`` (a run folder of the same architecture) gives the first weights."""
     tc = cfg.train
+    data = with_model_text(data, out)
     torch.manual_seed(tc.seed)
     torch.set_num_threads(tc.threads)
     rng = np.random.default_rng(tc.seed)
@@ -69,6 +73,8 @@ def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int =
     keywords = keyword_index(cfg, data)
     motions = [stats.apply(m) for m in data.motion]
     model = RetrievalModel(cfg.model)
+    if init is not None and not (resume and (out / STATE).is_file()):
+        model.load_state_dict(torch.load(init / CHECKPOINT, weights_only=False)["model"])
     teacher = copy.deepcopy(model).requires_grad_(False) if cfg.loss.distill else None
     opt = torch.optim.AdamW(model.parameters(), lr=tc.lr, weight_decay=tc.weight_decay)
     step, spent = 0, 0.0
