@@ -31,7 +31,7 @@ import time
 import wave
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import IO, Any
 
@@ -48,7 +48,8 @@ from gesticulate.server.store import AUDIO_FILE, write_take_files
 from gesticulate.server.synth_process import _die_with_parent
 from gesticulate.skeleton import canonical_skeleton
 from gesticulate.transcript.asr_model import AsrModelError
-from gesticulate.transcript.engines import AsrConfig
+from gesticulate.transcript.engines import AsrConfig, load_recognizer
+from gesticulate.transcript.recognizer import Recognizer
 
 log = logging.getLogger("gesticulate.server")
 HEADER = struct.Struct("<IBI")
@@ -56,6 +57,7 @@ FRAMES_HEAD = struct.Struct("<II")
 OPEN, AUDIO, STOP, DROP = 1, 2, 3, 4
 READY, FRAMES, TEXT, END, FAILED = 10, 11, 12, 13, 14
 NICENESS = 5
+ASR_NICENESS = 5  # the recogniser's compute thread, below the live process's drawing
 AUDIO_PART = "live-audio.wav.tmp"  # the store's recovery removes a take's *.tmp files
 MOTION_PART = "live-motion.f32.tmp"
 CRASHED = "live mode stopped unexpectedly on the server: this session could not be saved"
@@ -155,13 +157,35 @@ def save_take(session: LiveSession) -> dict[str, Any]:
 # --- inside the live process ------------------------------------------------------------------------------------------
 
 def _load(models_dir: Path, threads: int) -> Synthesizer:
-    """The models, the recogniser on one thread: it runs beside the drawing, which has deadlines and gets the rest."""
+    """The models; the recogniser on one thread at a lower priority: it runs beside the drawing, which has
+    deadlines, and gets what the drawing leaves of the CPU."""
+    asr = AsrConfig.from_env(threads=1)
     try:
-        return Synthesizer.load(models_dir, threads=threads, asr=AsrConfig.from_env(threads=1))
+        synth = Synthesizer.load(models_dir, threads=threads, asr=asr)
     except AsrModelError as err:
         raise ModelLoadError(str(err)) from None
     except Exception:
         return load_synthesizer(models_dir, threads)  # raises ModelLoadError naming the file at fault
+    return replace(synth, recognizer=_lower_priority(lambda: load_recognizer(asr)))
+
+
+def _lower_priority(make: Callable[[], Recognizer]) -> Recognizer:
+    """``make()`` run in a thread ``ASR_NICENESS`` below this one: CTranslate2 computes in a worker thread that the
+    loading thread starts (measured), and a Linux thread inherits its creator's nice value. Only that thread: the
+    recognition thread itself takes the GIL, and a starved holder would stall the drawing."""
+    out: list[Recognizer] = []
+
+    def load() -> None:
+        tid = threading.get_native_id()
+        os.setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid) + ASR_NICENESS)
+        out.append(make())
+
+    thread = threading.Thread(target=load, name="live-asr-load")
+    thread.start()
+    thread.join()
+    if not out:
+        raise ModelLoadError("the recogniser did not load (its message is above)")
+    return out[0]
 
 def main(argv: list[str]) -> int:
     models_dir, threads, parent = Path(argv[0]), int(argv[1]), int(argv[2])
