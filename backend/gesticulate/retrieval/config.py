@@ -80,7 +80,7 @@ class TextTuneConfig:
     """Fine-tuning of the full model's MiniLM as a type classifier (``retrieval/text_tuning.py``)."""
 
     epochs: float = 6.0
-    minutes: float = 15.0  # wall-clock bound; the cosine schedule follows the step budget of ``epochs``
+    minutes: float = 30.0  # wall-clock bound (6 epochs took 15 min at load 10); the cosine follows the epochs
     batch: int = 32
     lr: float = 1e-4  # the encoder's
     head_lr: float = 2e-3
