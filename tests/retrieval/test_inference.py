@@ -104,3 +104,15 @@ def test_run_time_retrieval_imports_nothing_of_training() -> None:
             "print(sorted(m for m in sys.modules if 'retrieval' in m or m == 'torch'))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60)
     assert done.stdout.strip() == "['gesticulate.retrieval', 'gesticulate.retrieval.inference']"
+
+
+@needs_model
+def test_words_past_the_analysed_features_are_still_scored(retriever) -> None:
+    from gesticulate.transcript.words import Word
+
+    # A live stream can know words before their speech features are analysed: their windows have no audio.
+    feats = np.zeros((30, 44), np.float32)
+    words = [Word("wave", 2.0, 2.3), Word("goodbye", 2.3, 2.8)]
+    frames, seg, f0 = retriever.query(words, feats, words[0].start, words[-1].end)
+    assert f0 == 60 and np.all(np.isfinite(frames)) and np.all(np.isfinite(seg))
+    assert isinstance(retriever.retrieve_features(words, feats), list)

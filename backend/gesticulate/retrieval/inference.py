@@ -162,7 +162,9 @@ class Retriever:
         f0 = int(np.floor(t0 * FPS))
         f1 = max(f0 + 8, min(len(features), int(np.ceil(t1 * FPS))))
         audio = features[f0:f1]
-        if len(audio) < 8:
+        if len(audio) == 0:  # words past the features analysed so far (a live stream): no audio evidence
+            audio = np.zeros((8, features.shape[1]), np.float32)
+        elif len(audio) < 8:
             audio = np.pad(audio, ((0, 8 - len(audio)), (0, 0)), mode="edge")
         toks = [normalize_word(w.text) for w in said]
         sent, vecs = self.text.embed_with_words(toks)
