@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import ctypes
+import gc
 import json
 import logging
 import math
@@ -157,16 +159,23 @@ def save_take(session: LiveSession) -> dict[str, Any]:
 # --- inside the live process ------------------------------------------------------------------------------------------
 
 def _load(models_dir: Path, threads: int) -> Synthesizer:
-    """The models; the recogniser on one thread at a lower priority: it runs beside the drawing, which has
-    deadlines, and gets what the drawing leaves of the CPU."""
-    asr = AsrConfig.from_env(threads=1)
+    """The models; the recogniser at a lower priority: it runs beside the drawing, which has
+    deadlines, and gets what the drawing leaves of the CPU. Greedy decoding: a word sooner is worth more here than
+    the beam's better words (docs/ASR.md; the saved take keeps what was recognised live)."""
+    base = AsrConfig.from_env(threads=1)
+    asr = replace(base, whisper=replace(base.whisper, beam_size=1))
     try:
         synth = Synthesizer.load(models_dir, threads=threads, asr=asr)
     except AsrModelError as err:
         raise ModelLoadError(str(err)) from None
     except Exception:
         return load_synthesizer(models_dir, threads)  # raises ModelLoadError naming the file at fault
-    return replace(synth, recognizer=_lower_priority(lambda: load_recognizer(asr)))
+    quiet = replace(synth, recognizer=_lower_priority(lambda: load_recognizer(asr)))
+    del synth
+    gc.collect()
+    with contextlib.suppress(OSError, AttributeError):  # not glibc: the first recogniser's memory stays reserved
+        ctypes.CDLL("libc.so.6").malloc_trim(0)  # give the first recogniser's ~150 MB back (measured in the soak)
+    return quiet
 
 
 def _lower_priority(make: Callable[[], Recognizer]) -> Recognizer:
