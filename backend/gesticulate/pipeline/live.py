@@ -261,14 +261,19 @@ class LiveSession:
 
     # --- drawing (the drawing thread) -------------------------------------------------------------------------------
 
-    def draw(self, hurry: bool = False) -> Drawn | None:
-        """The next frames: every frame ready, at most ``window - seed``; ``hurry``: with ``hurry_steps``."""
+    def draw(self, hurry: bool = False, lead_s: float = math.inf) -> Drawn | None:
+        """The next frames: every frame ready, at most ``window - seed``, and of them only those due within ``lead_s``
+        and a hop from now (a long delay then still draws in hops, just in time: the recogniser's words can place
+        units in the frames after them); ``hurry``: with ``hurry_steps``."""
         g = self.drawn_to
         stop = self.ready_frames()
         if stop <= g:
             return None
         t0 = time.perf_counter()
         stop = min(stop, g + self.window - self.seed_frames)
+        if self.started is not None and not self.stopping and math.isfinite(lead_s):
+            due = (time.monotonic() + lead_s - self.started - self.config.delay_s) * FPS + self.config.min_hop_frames
+            stop = min(stop, max(g + self.config.min_hop_frames, math.ceil(due)))
         with self.lock:
             self.drawing_to = stop
             clips = [c for c in self.clips if c.stop > g]
@@ -661,7 +666,7 @@ class LiveEngine:
                     self._hold_hearing_until = time.monotonic() + HOLD_HEARING_S
             t0 = time.perf_counter()
             # Too late to make it at full quality: fewer steps, so the frames still come and the next draws catch up.
-            drawn = session.draw(hurry=slack < self._draw_s and not session.stopping)
+            drawn = session.draw(hurry=slack < self._draw_s and not session.stopping, lead_s=lead)
             self._draw_s = 0.8 * self._draw_s + 0.2 * (time.perf_counter() - t0)
             if drawn is not None and self._heard(sid):
                 self.emit(sid, "frames", {"start": drawn.start, "frames": drawn.frames()})
