@@ -6,6 +6,9 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 HOST   ?= 127.0.0.1
 PORT   ?= 8000
+# The app served for people (and kiosks, live by default) loads live mode's models at start-up: the first
+# live session then starts at once instead of ~8 s later (docs/LIVE.md).
+LIVE_PRELOAD ?= 1
 APT_RUN  := python3 python3-venv nodejs npm wordnet-base
 APT_TEST := chromium fonts-dejavu-core espeak-ng
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
@@ -13,7 +16,7 @@ export PIP_DISABLE_PIP_VERSION_CHECK := 1
 .PHONY: run test asr-model serve lint pytest frontend-test e2e apt-run apt-test check-node clean bench-import check-retarget bench bench-load measure check-blender
 
 run: apt-run check-node $(VENV)/.runtime asr-model node_modules/.installed frontend/dist/index.html
-	$(PY) -m gesticulate serve --host $(HOST) --port $(PORT)
+	GESTICULATE_LIVE_PRELOAD=$(LIVE_PRELOAD) $(PY) -m gesticulate serve --host $(HOST) --port $(PORT)
 
 test: apt-run apt-test check-node $(VENV)/.dev asr-model node_modules/.installed
 	@start=$$(date +%s); \
