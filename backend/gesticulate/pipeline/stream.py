@@ -457,6 +457,8 @@ class _Stream:
 
     def advance(self, final: bool = False) -> None:
         """Everything the words and features known now allow: units, windows, seams, published frames."""
+        if self.published == 0:  # words are in: the progress moves on from recognition before the first piece
+            _report(self.progress, "retrieve", 0.0)
         frontier = self.frontier(final)
         if frontier < self.n_frames:
             frontier = max(0, min(frontier, self.features.wait(frontier + SETTLE_MARGIN) - SETTLE_MARGIN))
