@@ -50,7 +50,9 @@ test("the app opens on the skinned mannequin, breathing and shifting weight, not
   }
   const spread = (ps: V3[]) => Math.max(...ps.map((p) => dist(p, ps[0] as V3)));
   expect(spread(path.Head as V3[])).toBeGreaterThan(0.2);
-  expect(spread(path.LeftHand as V3[])).toBeLessThan(20);
+  // A gesture takes a hand 40 cm or more; the loop's hand, held halfway to its mean pose, travels up to
+  // about 20 cm in its busiest 3 s (20.1 cm seen in one CI run, where the 3 s fall in the loop depends on timing).
+  expect(spread(path.LeftHand as V3[])).toBeLessThan(25);
   expect((await state(page)).numFrames).toBe(0); // nothing loaded: the idle loop is not a motion of the player
   await page.screenshot({ path: resolve(imagesDir, "character-idle.png") });
   expect(errors).toEqual([]);
