@@ -148,5 +148,6 @@ def export(folder: Path, data: RetrievalData, out: Path = OUT_DIR) -> None:
     export_onnx(folder, out)
     shutil.rmtree(out / TEXT_DIR, ignore_errors=True)
     if (folder / TEXT_DIR).is_dir():  # the run's tuned MiniLM: the speech encoder reads its features
-        shutil.copytree(folder / TEXT_DIR, out / TEXT_DIR)
+        # Its tokenizer is the shared one (models/text): a run folder written before that was so holds a copy.
+        shutil.copytree(folder / TEXT_DIR, out / TEXT_DIR, ignore=shutil.ignore_patterns("tokenizer.json"))
     library_embeddings(out, data)

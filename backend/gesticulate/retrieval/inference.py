@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from gesticulate.constants import FPS
 from gesticulate.library.texts import forms, words
 from gesticulate.paths import MODELS_DIR
+from gesticulate.text.encoder import DEFAULT_DIR as TEXT_DEFAULT_DIR
 from gesticulate.text.encoder import TextEncoder
 from gesticulate.text.frames import frame_word_vectors
 from gesticulate.transcript.words import Word, normalize_word
@@ -239,9 +240,12 @@ class Retriever:
 
 
 def model_text_encoder(model_dir: Path, threads: int = 1) -> TextEncoder | None:
-    """The model's own tuned text encoder, or None where it reads the shared MiniLM's features."""
+    """The model's own tuned text encoder, or None where it reads the shared MiniLM's features.
+
+    Tuning changes the weights only: the tokenizer is the shared MiniLM's (``models/text``), not a copy.
+    """
     folder = model_dir / TEXT_DIR
-    return TextEncoder(folder, threads) if folder.is_dir() else None
+    return TextEncoder(folder, threads, tokenizer_dir=TEXT_DEFAULT_DIR) if folder.is_dir() else None
 
 
 def choose_hands(placed: list[Placement], said: list[Word], units: dict[str, dict]) -> list[Placement]:

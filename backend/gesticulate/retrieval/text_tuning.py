@@ -17,7 +17,6 @@ window of 3-7 words around the type's keyword, as the run time's sliding windows
 from __future__ import annotations
 
 import json
-import shutil
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -125,8 +124,8 @@ def tune(data: RetrievalData, out: Path, cfg: TextTuneConfig | None = None, item
 
 
 def export_text(hf_dir: Path, out_dir: Path) -> Path:
-    """The tuned model as ``models/text`` holds the shared one: int8 ONNX returning the last hidden states, and the
-    tokenizer; ``gesticulate.text.encoder.TextEncoder(out_dir)`` loads it."""
+    """The tuned model as ``models/text`` holds the shared one: int8 ONNX returning the last hidden states. Its
+    tokenizer is the shared model's (tuning leaves it as it was): ``inference.model_text_encoder`` loads both."""
     from onnxruntime.quantization import QuantType, quantize_dynamic
     from transformers import AutoModel
 
@@ -152,5 +151,4 @@ def export_text(hf_dir: Path, out_dir: Path) -> Path:
         )
     quantize_dynamic(str(fp32), str(out_dir / ONNX_NAME), weight_type=QuantType.QInt8, per_channel=True)
     fp32.unlink()
-    shutil.copy(package_dir() / "tokenizer.json", out_dir / "tokenizer.json")
     return out_dir / ONNX_NAME

@@ -31,6 +31,7 @@ Array = NDArray[np.float32]
 class TextEncoder:
     model_dir: Path = DEFAULT_DIR
     threads: int = 1
+    tokenizer_dir: Path | None = None  # None: the model's own folder (a tuned copy shares the base model's)
     _session: ort.InferenceSession = field(init=False, repr=False)
     _tokenizer: Tokenizer = field(init=False, repr=False)
 
@@ -44,7 +45,7 @@ class TextEncoder:
         opts = ort.SessionOptions()
         opts.intra_op_num_threads = self.threads
         self._session = ort.InferenceSession(str(onnx_path), opts, providers=["CPUExecutionProvider"])
-        tok = Tokenizer.from_file(str(self.model_dir / "tokenizer.json"))
+        tok = Tokenizer.from_file(str((self.tokenizer_dir or self.model_dir) / "tokenizer.json"))
         tok.enable_truncation(MAX_TOKENS)
         tok.no_padding()
         self._tokenizer = tok
