@@ -139,7 +139,8 @@ def _cmd_train_generator(args: argparse.Namespace) -> int:
     from gesticulate.training.train import TrainConfig, train
 
     tc = TrainConfig(data_root="" if args.no_default_data else str(Path(args.data_root)), extra=list(args.data or []),
-                     minutes=args.minutes, max_steps=args.steps, batch=args.batch, seed=args.seed, threads=args.threads)
+                     minutes=args.minutes, max_steps=args.steps, batch=args.batch, seed=args.seed, threads=args.threads,
+                     checkpoint_minutes=args.checkpoint_minutes)
     if args.p_speech is not None:
         tc = replace(tc, p_speech=args.p_speech)
     if args.p_paired is not None:
@@ -330,7 +331,10 @@ def _add_train(sub: Subparsers) -> None:
                      help="share of the speechless windows given speech (espeak-ng and the takes' own), "
                           "the motion time-warped to it (default: 0, off)")
     gen.add_argument("--out", help="model folder for the ONNX export (default: models/generator)")
-    gen.add_argument("--checkpoint-dir", help="torch checkpoint folder (default: build/generator)")
+    gen.add_argument("--checkpoint-dir", help="torch checkpoint folder (default: build/generator); a run started again "
+                                              "with the same folder and settings resumes from its resume.pt")
+    gen.add_argument("--checkpoint-minutes", type=float, default=5.0,
+                     help="write the resumable state this often (default: %(default)s; 0: only at the end)")
     gen.add_argument("--config", help="GeneratorConfig JSON (model size, window, dropout; default: the shipped sizes)")
     gen.set_defaults(func=_cmd_train_generator)
     nets = train_cmd.add_parser("eval-nets", help="train the FGD motion autoencoder and the style classifier")

@@ -53,3 +53,19 @@ def test_ddp_with_two_processes_on_cpu(tmp_path: Path) -> None:
     assert "on 2 process(es)" in done.stdout
     info = json.loads((tmp_path / "model" / "train.json").read_text())
     assert info["result"]["world_size"] == 2 and info["result"]["steps"] == 3
+
+
+def test_a_stopped_run_resumes_where_it_stopped(tmp_path: Path) -> None:
+    beat = write_beat_folder(tmp_path / "beat")
+    cfg = replace(small_config(), motion_dim=16, basis_dims=16)
+    tc = TrainConfig(data_root="", extra=[f"beat:{beat}"], max_steps=3, batch=2, out_dir=str(tmp_path / "model"),
+                     checkpoint_dir=str(tmp_path / "ckpt"), log_every=1, threads=1)
+    first = train(cfg, tc)
+    assert first.steps == 3 and (tmp_path / "ckpt" / "resume.pt").is_file()
+    resumed = train(cfg, replace(tc, max_steps=5))
+    # The second part starts at step 3 with the first part's loss curve, not from scratch.
+    assert resumed.steps == 5 and [s for s, _ in resumed.loss_curve] == [1, 2, 3, 4, 5]
+    assert resumed.loss_curve[:3] == first.loss_curve
+    assert resumed.seconds >= first.seconds
+    with pytest.raises(ValueError, match="other settings"):
+        train(replace(cfg, d_model=48), replace(tc, max_steps=6))

@@ -2,6 +2,11 @@
 
 ``torchrun --nproc-per-node 2 -m gesticulate train generator ...`` runs it data-parallel (gloo on
 CPU, nccl on GPUs); each process draws its own windows, gradients are averaged by DDP.
+
+A run saves its whole state (weights, EMA, optimiser, step, time spent, random states) to
+``resume.pt`` in the checkpoint folder every few minutes, and a run started again with the same
+checkpoint folder and configs continues from it: on this shared CPU a stopped session loses at
+most those minutes, and the budget (``--minutes``) counts the time of every part.
 """
 
 from __future__ import annotations
@@ -54,6 +59,10 @@ class TrainConfig:
     out_dir: str = str(DEFAULT_OUT)
     checkpoint_dir: str = str(DEFAULT_CHECKPOINT_DIR)
     log_every: int = 50
+    checkpoint_minutes: float = 5.0  # how often resume.pt is written (0: never)
+
+
+RESUME_FILE = "resume.pt"
 
 
 @dataclass
@@ -197,11 +206,20 @@ def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
     net = torch.nn.parallel.DistributedDataParallel(model) if world > 1 else model
     opt = torch.optim.AdamW(model.parameters(), lr=tc.lr, weight_decay=0.01)
 
-    start = time.time()
     budget = tc.minutes * 60.0
-    step, losses, curve = 0, [], []
+    step, spent, losses, curve = 0, 0.0, [], []
+    resume_path = Path(tc.checkpoint_dir) / RESUME_FILE
+    if resume_path.is_file():
+        step, spent, losses, curve = load_resume(resume_path, cfg, tc, model, ema, opt, rng, rank)
+        if rank == 0:
+            print(f"resumed from {resume_path} at step {step}, {spent:.0f}s spent", flush=True)
+    start = time.time() - spent
+    last_save = time.time()
     while True:
         elapsed = time.time() - start
+        if rank == 0 and tc.checkpoint_minutes > 0 and time.time() - last_save >= tc.checkpoint_minutes * 60.0:
+            save_resume(resume_path, cfg, tc, model, ema, opt, rng, step, elapsed, losses, curve)
+            last_save = time.time()
         done = (tc.max_steps and step >= tc.max_steps) or (not tc.max_steps and elapsed >= budget)
         flag = torch.tensor([1.0 if done else 0.0], device=device)
         if world > 1:
@@ -234,10 +252,53 @@ def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
                          int(sum(c.frames for c in styled + speech)), int(sum(c.frames for c in speech)))
     if rank == 0:
         save(ema, cfg, tc, normalizer, basis, result)
+        save_resume(resume_path, cfg, tc, model, ema, opt, rng, step, seconds, losses, curve)
     if world > 1:
         dist.barrier()
         dist.destroy_process_group()
     return result
+
+
+def _resume_key(cfg: GeneratorConfig, tc: TrainConfig) -> dict:
+    """What must match for a saved state to be continued: the model and the run, not its length or folders."""
+    run = {k: v for k, v in asdict(tc).items() if k not in ("minutes", "max_steps", "threads", "out_dir", "checkpoint_dir",
+                                                            "log_every", "checkpoint_minutes")}
+    return {"model": asdict(cfg), "run": run}
+
+
+def save_resume(
+    path: Path, cfg: GeneratorConfig, tc: TrainConfig, model: Denoiser, ema: Denoiser, opt: torch.optim.Optimizer,
+    rng: np.random.Generator, step: int, spent: float, losses: list[float], curve: list[tuple[int, float]],
+) -> None:
+    """The whole training state, written to a temporary file first so that a kill mid-write keeps the last one."""
+    import torch
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    state = {"key": _resume_key(cfg, tc), "model": model.state_dict(), "ema": ema.state_dict(), "opt": opt.state_dict(),
+             "step": step, "spent": spent, "losses": losses[-tc.log_every :], "curve": curve,
+             "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state()}
+    tmp = path.with_suffix(".tmp")
+    torch.save(state, tmp)
+    tmp.replace(path)
+
+
+def load_resume(
+    path: Path, cfg: GeneratorConfig, tc: TrainConfig, model: Denoiser, ema: Denoiser, opt: torch.optim.Optimizer,
+    rng: np.random.Generator, rank: int,
+) -> tuple[int, float, list[float], list[tuple[int, float]]]:
+    """Loads a state saved by ``save_resume`` into the given objects; (step, seconds spent, recent losses, curve)."""
+    import torch
+
+    state = torch.load(path, weights_only=False)
+    if state["key"] != _resume_key(cfg, tc):
+        raise ValueError(f"{path} was saved by a run with other settings; use another --checkpoint-dir or delete it")
+    model.load_state_dict(state["model"])
+    ema.load_state_dict(state["ema"])
+    opt.load_state_dict(state["opt"])
+    if rank == 0:  # other ranks keep their own streams of windows
+        rng.bit_generator.state = state["rng"]
+        torch.set_rng_state(state["torch_rng"])
+    return int(state["step"]), float(state["spent"]), list(state["losses"]), [tuple(c) for c in state["curve"]]
 
 
 def _relative(path: str) -> str:
