@@ -207,7 +207,9 @@ def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
     opt = torch.optim.AdamW(model.parameters(), lr=tc.lr, weight_decay=0.01)
 
     budget = tc.minutes * 60.0
-    step, spent, losses, curve = 0, 0.0, [], []
+    step, spent = 0, 0.0
+    losses: list[float] = []
+    curve: list[tuple[int, float]] = []
     resume_path = Path(tc.checkpoint_dir) / RESUME_FILE
     if resume_path.is_file():
         step, spent, losses, curve = load_resume(resume_path, cfg, tc, model, ema, opt, rng, rank)
@@ -298,7 +300,7 @@ def load_resume(
     if rank == 0:  # other ranks keep their own streams of windows
         rng.bit_generator.state = state["rng"]
         torch.set_rng_state(state["torch_rng"])
-    return int(state["step"]), float(state["spent"]), list(state["losses"]), [tuple(c) for c in state["curve"]]
+    return int(state["step"]), float(state["spent"]), list(state["losses"]), [(int(s), float(v)) for s, v in state["curve"]]
 
 
 def _relative(path: str) -> str:
