@@ -160,7 +160,7 @@ def _cmd_eval_generator(args: argparse.Namespace) -> int:
     from gesticulate.evaluation.generator_metrics import format_report, run_evaluation
 
     report = run_evaluation(Path(args.data_root), Path(args.model) if args.model else None, steps=args.steps, seeds=args.seeds,
-                            speech_seeds=args.speech_seeds)
+                            speech_seeds=args.speech_seeds, filmstrip=Path(args.filmstrip) if args.filmstrip else None)
     print(format_report(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
@@ -356,7 +356,8 @@ def _add_train(sub: Subparsers) -> None:
 
 def _add_eval(sub: Subparsers) -> None:
     eval_cmd = sub.add_parser("eval", help="evaluate a model").add_subparsers(dest="what", required=True)
-    ev = eval_cmd.add_parser("generator", help="FGD, diversity, beat alignment, energy-speed correlation, style recognition")
+    ev = eval_cmd.add_parser("generator", help="capture, model, shuffled audio, no audio, random clips: smoothness, "
+                                                "likeness, BeatAlign, coupling, style; PASS/FAIL per issue #17 target")
     ev.add_argument("--data-root", default=str(default_data_root()))
     ev.add_argument("--model", help="generator folder (default: models/generator)")
     ev.add_argument("--steps", type=int, default=None, help="DDIM steps (default: the model's)")
@@ -364,6 +365,7 @@ def _add_eval(sub: Subparsers) -> None:
     ev.add_argument("--speech-seeds", type=int, default=60,
                     help="samples per condition on the held-out speech (default: %(default)s)")
     ev.add_argument("--json", help="also write the figures to this JSON file")
+    ev.add_argument("--filmstrip", help="also draw capture and the model on 8 s of the held-out speech to this PNG")
     ev.set_defaults(func=_cmd_eval_generator)
     evr = eval_cmd.add_parser("retrieval", help="the paper's retrieval tables (1 and 5) on the held-out split")
     evr.add_argument("--json", help="also write the figures to this JSON file")

@@ -30,6 +30,7 @@ def _bones(motion: Motion) -> list[tuple[int, int, str]]:
 def draw_filmstrip(
     rows: list[tuple[str, Motion]], path: Path, start_s: float, seconds: float, panels: int = 16,
     loudness: tuple[Array, float] | None = None, marks: list[tuple[float, float, str]] | None = None,
+    loudness_label: str = "speech loudness (log energy) and retrieved units",
 ) -> None:
     """``panels`` evenly spaced frames from ``start_s`` over ``seconds`` for each motion, in rows.
 
@@ -78,7 +79,7 @@ def draw_filmstrip(
             ax.text(max(a, start_s), values[inside].max(), label, fontsize=7, va="top")
         ax.set_xlim(start_s - 0.5 * seconds / panels, start_s + seconds - 0.5 * seconds / panels)
         ax.set_yticks([])
-        ax.set_xlabel("speech loudness (log energy) and retrieved units", fontsize=8)
+        ax.set_xlabel(loudness_label, fontsize=8)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, bbox_inches="tight")
     plt.close(fig)

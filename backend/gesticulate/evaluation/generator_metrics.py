@@ -1,15 +1,31 @@
-"""Metrics of the diffusion generator (torch for the two small evaluation networks, ONNX for sampling).
+"""Metrics of the diffusion generator against the held-out capture (torch for the two evaluation networks, ONNX to sample).
 
-- FGD: Frechet distance between Gaussians fitted to embeddings of 60-frame windows, the
-  embeddings from a small convolutional motion autoencoder trained on all the motion here.
-- Diversity: mean distance between the embeddings of random pairs of windows.
-- BeatAlign: for each motion beat (a local minimum of upper-body speed), exp(-d^2 / 2 sigma^2)
-  with d the distance to the nearest speech onset (librosa), sigma = 0.3 s; averaged.
-- Energy-speed correlation: Pearson correlation of speech log-energy and wrist speed per frame.
-Speech metrics run on the held-out last 20 % of the BEAT2 take, for ground truth, the model,
-the model fed shuffled audio (1 s blocks permuted; scored against the true audio) and random
-real clips. Style: a small classifier trained on Bandai motion (train takes) names the style
-of motion generated for each style prompt (top-1), and wrist speed / amplitude per prompt.
+Every row of ``gesticulate eval generator`` is measured the same way on the held-out last 20 %
+of the BEAT2 take: the capture itself, the model, the model fed shuffled audio (1 s blocks
+permuted; scored against the true audio), the model without audio (the same words) and random
+real clips; each figure is a mean over samples with its standard error, and each of issue #17's
+targets is judged PASS or FAIL from them.
+
+- Smoothness: p99 over frames of the wrists' acceleration, and of the finger joints'
+  acceleration relative to their hand (the hand's own motion is the wrist figure).
+- Likeness: FGD (Frechet distance between Gaussians fitted to embeddings of 60-frame windows,
+  the embeddings from a small convolutional motion autoencoder trained on all the motion here)
+  against the take's training part; diversity (mean distance between the embeddings of random
+  pairs of windows); wrist speed and amplitude; head speed (relative to the hips) and finger
+  speed (relative to their hand).
+- BeatAlign the standard way (EMAGE / BEAT): per upper-body joint (13), speed by central
+  differences, beats where ``argrelextrema(order=7)`` finds a minimum and the speed divided by
+  the joint's mean speed in the training capture is above 0.1; per joint the mean over speech
+  onsets (librosa) of exp(-d^2 / 2 sigma^2), d the distance to the joint's nearest beat, sigma
+  0.3 s; averaged over the 13 joints; 2 s trimmed at each end.
+- Lagged coupling (the second coupling measure): the largest |Pearson r| between speech
+  log-energy and upper-body speed with the motion leading by 0-0.5 s. Lagged because gestures
+  lead speech by 0.1-0.3 s; unsigned because this take's loudness-speed link changes sign
+  between its training part (+0.04) and its held-out part (-0.34), so a signed measure would
+  say the real capture does not follow its own voice.
+- Style: a small classifier trained on Bandai motion (train takes) names the style of motion
+  generated for each style prompt (top-1), with the held-out speech and without; wrist speed
+  and amplitude per prompt.
 """
 
 from __future__ import annotations
@@ -38,7 +54,16 @@ EVAL_DIR = BUILD_DIR / "generator-eval"
 WINDOW = 60
 SIGMA = 0.3
 WRISTS = (9, 28)  # LeftHand, RightHand
-UPPER = (5, 7, 8, 9, 26, 27, 28)  # Head, arms, forearms, hands
+# EMAGE's 13 upper-body joints of SMPL-X on this skeleton: spine (3), neck, collars, head,
+# shoulders (arms), elbows (forearms), wrists (hands).
+UPPER_BODY = (1, 2, 3, 4, 6, 25, 5, 7, 26, 8, 27, 9, 28)
+HEAD, HIPS = 5, 0
+FINGERS = ((9, tuple(range(10, 25))), (28, tuple(range(29, 44))))  # (hand, its finger joints)
+BEAT_ORDER = 7  # argrelextrema's order: a beat is the slowest frame within 7 on each side
+BEAT_MOVING = 0.1  # beats count only where the joint moves: speed / its mean speed above this
+TRIM_S = 2.0  # seconds left out at each end for BeatAlign (the standard protocol)
+COUPLING_MAX_LAG_S = 0.5  # the lagged coupling's motion lead, 0 to this
+BOOTSTRAP = 200  # resamples for the standard errors of FGD and diversity
 # The classifier's styles: those with enough conversational takes (dataset-2, with dataset-1 aliases).
 CLASSIFIER_STYLES = ("active", "old", "tired", "feminine", "masculinity", "normal", "childish")
 STYLE_PROMPT_OF = {"active": "active", "old": "elderly", "tired": "exhausted", "feminine": "feminine",
@@ -78,17 +103,62 @@ def joint_speed(positions: Array, joints: tuple[int, ...], fps: float = FPS) -> 
     return np.concatenate([v[:1], v])
 
 
-def motion_beats(positions: Array, fps: float = FPS) -> Array:
-    s = smooth(joint_speed(positions, UPPER, fps))
-    idx = np.nonzero((s[1:-1] < s[:-2]) & (s[1:-1] <= s[2:]))[0] + 1
-    return idx / fps
+def central_speed(positions: Array, fps: float = FPS) -> Array:
+    """(T, J) speed of every joint, central differences inside, one-sided at the ends (as EMAGE's BeatAlign)."""
+    if len(positions) < 2:
+        return np.zeros(positions.shape[:2])
+    v = np.empty(positions.shape)
+    v[1:-1] = (positions[2:] - positions[:-2]) * (fps / 2)
+    v[0], v[-1] = (positions[1] - positions[0]) * fps, (positions[-1] - positions[-2]) * fps
+    return np.linalg.norm(v, axis=-1)
 
 
-def beat_align(motion_beat_times: Array, audio_beat_times: Array, sigma: float = SIGMA) -> float:
-    if len(motion_beat_times) == 0 or len(audio_beat_times) == 0:
+def joint_beats(speed: Array, mean_speed: float, order: int = BEAT_ORDER, moving: float = BEAT_MOVING) -> NDArray[np.int64]:
+    """Frames of one joint's speed minima (``argrelextrema``) where it moves: ``speed / mean_speed > moving``."""
+    from scipy.signal import argrelextrema
+
+    minima = argrelextrema(speed, np.less, order=order)[0]
+    return minima[speed[minima] / max(mean_speed, 1e-9) > moving]
+
+
+def beat_align(
+    positions: Array, onsets: Array, mean_speed: Array, fps: float = FPS, sigma: float = SIGMA, trim_s: float = TRIM_S,
+    joints: tuple[int, ...] = UPPER_BODY,
+) -> float:
+    """The standard BeatAlign of motion to speech onsets (s); ``mean_speed`` (J,) per joint, from the training capture.
+
+    Both are trimmed by ``trim_s`` at each end; a joint without beats scores 0; no onsets score 0.
+    """
+    lo, hi = round(trim_s * fps), len(positions) - round(trim_s * fps)
+    if hi - lo < 3:
         return 0.0
-    d = np.abs(motion_beat_times[:, None] - audio_beat_times[None, :]).min(axis=1)
-    return float(np.mean(np.exp(-(d**2) / (2 * sigma**2))))
+    speed = central_speed(positions[lo:hi], fps)
+    a = np.asarray(onsets, np.float64)
+    a = a[(a >= lo / fps) & (a < hi / fps)] - lo / fps
+    if len(a) == 0:
+        return 0.0
+    scores = []
+    for j in joints:
+        beats = joint_beats(speed[:, j], float(mean_speed[j])) / fps
+        if len(beats) == 0:
+            scores.append(0.0)
+            continue
+        d = np.abs(a[:, None] - beats[None, :]).min(axis=1)  # each onset to its nearest beat
+        scores.append(float(np.mean(np.exp(-(d**2) / (2 * sigma**2)))))
+    return float(np.mean(scores))
+
+
+def lagged_coupling(log_energy: Array, positions: Array, fps: float = FPS, max_lag_s: float = COUPLING_MAX_LAG_S) -> float:
+    """max over lags 0..max_lag_s (motion leading) of |r| between smoothed log-energy and mean upper-body speed."""
+    n = min(len(log_energy), len(positions))
+    e = smooth(np.asarray(log_energy[:n], np.float64))
+    s = smooth(central_speed(positions[:n], fps)[:, list(UPPER_BODY)].mean(axis=1))
+    best = 0.0
+    for lag in range(round(max_lag_s * fps) + 1):
+        x, y = e[lag:], s[: n - lag]  # speech at t + lag against motion at t
+        if len(x) > 2 and x.std() > 1e-9 and y.std() > 1e-9:
+            best = max(best, abs(float(np.corrcoef(x, y)[0, 1])))
+    return best
 
 
 def energy_speed_correlation(log_energy: Array, positions: Array) -> float:
@@ -109,6 +179,40 @@ def wrist_acceleration(positions: Array, fps: float = FPS) -> float:
     """Mean magnitude of the wrists' second differences (cm/s^2): frame-to-frame jitter shows here first."""
     acc = np.diff(positions[:, list(WRISTS)], n=2, axis=0) * fps * fps
     return float(np.linalg.norm(acc, axis=-1).mean()) if len(acc) else 0.0
+
+
+def acceleration_p99(positions: Array, joints: tuple[int, ...], fps: float = FPS, relative_to: int | None = None) -> float:
+    """99th percentile over frames and ``joints`` of the acceleration magnitude (cm/s^2), optionally relative to a joint."""
+    p = positions[:, list(joints)]
+    if relative_to is not None:
+        p = p - positions[:, relative_to : relative_to + 1]
+    acc = np.linalg.norm(np.diff(p, n=2, axis=0), axis=-1) * fps * fps
+    return float(np.percentile(acc, 99)) if acc.size else 0.0
+
+
+def finger_acceleration_p99(positions: Array, fps: float = FPS) -> float:
+    """p99 of the finger joints' acceleration relative to their hand, both hands pooled."""
+    acc = []
+    for hand, fingers in FINGERS:
+        rel = positions[:, list(fingers)] - positions[:, hand : hand + 1]
+        acc.append(np.linalg.norm(np.diff(rel, n=2, axis=0), axis=-1).ravel() * fps * fps)
+    pooled = np.concatenate(acc)
+    return float(np.percentile(pooled, 99)) if pooled.size else 0.0
+
+
+def head_speed(positions: Array, fps: float = FPS) -> float:
+    """Mean speed of the head relative to the hips (cm/s): nodding and turning, not walking."""
+    rel = positions[:, HEAD] - positions[:, HIPS]
+    return float(np.linalg.norm(np.diff(rel, axis=0), axis=-1).mean() * fps) if len(rel) > 1 else 0.0
+
+
+def finger_speed(positions: Array, fps: float = FPS) -> float:
+    """Mean speed of the finger joints relative to their hand (cm/s): 0 for frozen fingers."""
+    speeds = []
+    for hand, fingers in FINGERS:
+        rel = positions[:, list(fingers)] - positions[:, hand : hand + 1]
+        speeds.append(np.linalg.norm(np.diff(rel, axis=0), axis=-1).mean() * fps)
+    return float(np.mean(speeds)) if len(positions) > 1 else 0.0
 
 
 def windows_of(features: Array, stride: int = 10, length: int = WINDOW) -> Array:
@@ -285,6 +389,32 @@ def _shuffle_blocks(a: NDArray[np.float32], block: int, rng: np.random.Generator
     return np.concatenate([blocks[i] for i in order])
 
 
+def shuffled_speech(log_energy: Array, onsets: Array, block: int, rng: np.random.Generator,
+                    fps: float = FPS) -> tuple[Array, Array]:
+    """The speech's energy and onset times with its ``block``-frame blocks permuted, the same permutation for both.
+
+    Scores the capture against speech it did not move to: the null its own coupling is judged by.
+    """
+    n_blocks = -(-len(log_energy) // block)
+    order = rng.permutation(n_blocks)
+    pieces = [log_energy[i * block : (i + 1) * block] for i in order]
+    starts = np.cumsum([0] + [len(p) for p in pieces])[:-1]  # where each moved block now starts
+    new_start = dict(zip(order.tolist(), starts.tolist(), strict=True))
+    frames = np.asarray(onsets, np.float64) * fps
+    src = np.minimum((frames // block).astype(int), n_blocks - 1)
+    moved = np.array([(f - s * block + new_start[s]) / fps for f, s in zip(frames, src, strict=True)])
+    return np.concatenate(pieces), np.sort(moved)
+
+
+def bootstrap_se(statistic: Callable[[list[Array]], float], groups: list[Array], reps: int = BOOTSTRAP, seed: int = 0) -> float:
+    """Standard error of a statistic of grouped data (one group per sample, or per window), the groups resampled."""
+    if len(groups) < 2:
+        return 0.0
+    rng = np.random.default_rng(seed)
+    values = [statistic([groups[i] for i in rng.integers(0, len(groups), len(groups))]) for _ in range(reps)]
+    return float(np.std(values, ddof=1))
+
+
 @dataclass(frozen=True)
 class HeldOutSpeech:
     """The BEAT2 take's held-out segment as every speech measure needs it."""
@@ -322,10 +452,61 @@ def held_out_speech(data_root: Path, speech: Clip, encoder: TextEncoder) -> Held
     )
 
 
+PER_SAMPLE = ("wrist_acc_p99", "finger_acc_p99", "wrist_speed_cm_s", "wrist_amplitude_cm", "head_speed_cm_s",
+              "finger_speed_cm_s", "beat_align", "lagged_coupling", "energy_speed_corr", "wrist_accel_mean_cm_s2")
+COUPLING = ("beat_align", "lagged_coupling")
+SPEECH_ROWS = ("capture", "model", "model_shuffled_audio", "model_without_audio", "random_real_clips")
+
+
+def sample_measures(positions: Array, log_energy: Array, onsets: Array, mean_speed: Array) -> dict[str, float]:
+    """Every per-sample figure of one motion (positions in cm) against one speech (energy per frame, onset times)."""
+    speed, amplitude = wrist_stats(positions)
+    return {
+        "wrist_acc_p99": acceleration_p99(positions, WRISTS),
+        "finger_acc_p99": finger_acceleration_p99(positions),
+        "wrist_speed_cm_s": speed,
+        "wrist_amplitude_cm": amplitude,
+        "head_speed_cm_s": head_speed(positions),
+        "finger_speed_cm_s": finger_speed(positions),
+        "beat_align": beat_align(positions, onsets, mean_speed),
+        "lagged_coupling": lagged_coupling(log_energy, positions),
+        "energy_speed_corr": energy_speed_correlation(log_energy, positions),
+        "wrist_accel_mean_cm_s2": wrist_acceleration(positions),
+    }
+
+
+def summarise(measures: list[dict[str, float]], keys: tuple[str, ...] = PER_SAMPLE) -> dict[str, float]:
+    """Mean and standard error over samples of each figure (``KEY`` and ``KEY_se``), and ``n``."""
+    out: dict[str, float] = {"n": float(len(measures))}
+    for key in keys:
+        x = np.array([m[key] for m in measures])
+        out[key], out[f"{key}_se"] = float(x.mean()), _standard_error(x)
+    return out
+
+
+def likeness(nets: EvalNets, runs: list[Array], reference: Array) -> dict[str, float]:
+    """FGD against ``reference`` embeddings and diversity, with bootstrap standard errors.
+
+    Resampled by sample where there are several, by window for the one capture.
+    """
+    per_run = [nets.embed([r]) for r in runs]
+    groups = per_run if len(per_run) > 1 else [w[None] for w in per_run[0]]
+
+    def fgd(g: list[Array]) -> float:
+        return frechet_distance(np.concatenate(g), reference)
+
+    def div(g: list[Array]) -> float:
+        return diversity(np.concatenate(g))
+
+    return {"FGD": fgd(groups), "FGD_se": bootstrap_se(fgd, groups), "diversity": div(groups),
+            "diversity_se": bootstrap_se(div, groups)}
+
+
 def speech_rows(
     gen: Generator, nets: EvalNets, speech: HeldOutSpeech, styled_train: list[Clip], steps: int, speech_seeds: int,
-) -> dict[str, dict[str, float]]:
-    """Capture, the model, shuffled audio, no audio and random real clips on the held-out speech."""
+) -> tuple[dict[str, dict[str, float]], dict[str, float]]:
+    """(rows, capture's null): capture, the model, shuffled audio, no audio and random real clips on the held-out
+    speech; and the capture scored against ``speech_seeds`` block-shuffles of its speech (BeatAlign, coupling)."""
     n = speech.frames
     rng = np.random.default_rng(0)
 
@@ -335,12 +516,12 @@ def speech_rows(
 
     pool = [c.motion.astype(np.float64) for c in styled_train] + [speech.train_motion]
     pool = [m for m in pool if len(m) >= n] or pool
-    # Speech metrics get more samples than the rest: one sample's energy-speed correlation over
-    # these 12.7 s spreads by about 0.15, so 10 samples could not tell the conditions apart.
+    # One sample's coupling over these 12.7 s spreads widely (energy-speed r by about 0.15), so
+    # the speech rows get many samples: 10 could not tell the conditions apart.
     conditions: dict[str, list[Array]] = {
-        "ground_truth": [speech.motion],
+        "capture": [speech.motion],
         "model": [sample(speech.audio, s) for s in range(speech_seeds)],
-        "model_shuffled_audio": [sample(_shuffle_blocks(speech.audio, 30, rng), s) for s in range(speech_seeds)],
+        "model_shuffled_audio": [sample(_shuffle_blocks(speech.audio, round(FPS), rng), s) for s in range(speech_seeds)],
         "model_without_audio": [sample(None, s) for s in range(speech_seeds)],
         "random_real_clips": [],
     }
@@ -349,52 +530,55 @@ def speech_rows(
         start = int(rng.integers(0, max(len(m) - n, 0) + 1))
         clip = m[start : start + n]
         conditions["random_real_clips"].append(np.concatenate([clip, np.repeat(clip[-1:], n - len(clip), 0)]))
+    # BeatAlign's "moving" threshold is relative to each joint's mean speed in the training capture.
+    mean_speed = central_speed(_positions(speech.train_motion)).mean(axis=0)
     reference = nets.embed([speech.train_motion])
     rows = {}
     for name, runs in conditions.items():
-        positions = [_positions(f) for f in runs]
-        emb = nets.embed(runs)
-        ba = np.array([beat_align(motion_beats(p), speech.onsets) for p in positions])
-        es = np.array([energy_speed_correlation(speech.log_energy, p) for p in positions])
-        rows[name] = {
-            "FGD_vs_train_speech": frechet_distance(emb, reference),
-            "diversity": diversity(np.concatenate([emb, emb]) if len(emb) < 4 else emb),
-            "beat_align": float(ba.mean()),
-            "beat_align_se": _standard_error(ba),
-            "energy_speed_corr": float(es.mean()),
-            "energy_speed_corr_se": _standard_error(es),
-            "wrist_speed_cm_s": float(np.mean([wrist_stats(p)[0] for p in positions])),
-            "wrist_accel_cm_s2": float(np.mean([wrist_acceleration(p) for p in positions])),
-        }
-    return rows
+        measures = [sample_measures(_positions(f), speech.log_energy, speech.onsets, mean_speed) for f in runs]
+        rows[name] = {**likeness(nets, runs, reference), **summarise(measures)}
+    capture = _positions(speech.motion)
+    null = [sample_measures(capture, *shuffled_speech(speech.log_energy, speech.onsets, round(FPS), rng), mean_speed)
+            for _ in range(speech_seeds)]
+    capture_null = summarise(null, COUPLING)
+    for key in COUPLING:
+        capture_null[f"{key}_sd"] = float(np.std([m[key] for m in null], ddof=1))
+    return rows, capture_null
 
 
 def style_classifier_rows(
-    gen: Generator, nets: EvalNets, encoder: TextEncoder, styled_held: list[Clip], steps: int, seeds: int,
+    gen: Generator, nets: EvalNets, encoder: TextEncoder, styled_held: list[Clip], speech: HeldOutSpeech, steps: int,
+    seeds: int,
 ) -> dict[str, Any]:
-    """Real held-out takes (the classifier's sanity) and generated motion per prompt, recognised by the classifier."""
+    """Real held-out takes (the classifier's sanity) and generated motion per prompt, recognised by the classifier:
+    with the held-out speech at gamma 0 (the issue's target), and without speech at each of ``STYLE_GAMMAS``."""
     real = [c for c in styled_held if canonical_style(c.style or "") in CLASSIFIER_STYLES]
     hits = []
     for c in real:
         pred = nets.classify([c.motion.astype(np.float64)])
         hits.append(float(np.mean(pred == CLASSIFIER_STYLES.index(canonical_style(c.style or "")))))
+
+    def top1(cond: Conditions, frames: int, label: str) -> float:
+        runs = [gen.normalizer.decode(gen.sample_features(cond, frames, None, steps, np.random.default_rng(100 + s))
+                                      .astype(np.float64)) for s in range(seeds)]
+        return float(np.mean(nets.classify(runs) == CLASSIFIER_STYLES.index(label)))
+
     style_rows: dict[str, dict[str, float]] = {}
     for label in CLASSIFIER_STYLES:
         prompt = STYLE_PROMPT_OF[label]
         style = encoder.embed([prompt])[0]
-        style_rows[prompt] = {}
+        style_rows[prompt] = {"top1_speech_gamma0": top1(Conditions(speech.audio, speech.text, style, 0.0), speech.frames, label)}
         for gamma in STYLE_GAMMAS:
-            runs = [gen.normalizer.decode(gen.sample_features(Conditions(None, None, style, gamma), 120, None, steps,
-                                                              np.random.default_rng(100 + s)).astype(np.float64))
-                    for s in range(seeds)]
-            pred = nets.classify(runs)
-            style_rows[prompt][f"top1_gamma{gamma:g}"] = float(np.mean(pred == CLASSIFIER_STYLES.index(label)))
+            style_rows[prompt][f"top1_gamma{gamma:g}"] = top1(Conditions(None, None, style, gamma), 120, label)
+    keys = ["top1_speech_gamma0", *(f"top1_gamma{g:g}" for g in STYLE_GAMMAS)]
     return {
         "real_holdout_top1": float(np.mean(hits)) if hits else 0.0,
-        **{f"generated_top1_mean_gamma{g:g}": float(np.mean([r[f"top1_gamma{g:g}"] for r in style_rows.values()]))
-           for g in STYLE_GAMMAS},
+        **{f"generated_{k}_mean": float(np.mean([r[k] for r in style_rows.values()])) for k in keys},
         "per_prompt": style_rows,
     }
+
+
+WRIST_PROMPTS = ("excited", "active", "happy", "tired", "sad", "tired and sad", None)
 
 
 def style_wrist_rows(
@@ -402,7 +586,7 @@ def style_wrist_rows(
 ) -> dict[str, dict[str, float]]:
     """Wrist speed and amplitude per prompt, without speech and with the held-out speech."""
     rows = {}
-    for prompt in ("excited", "active", "happy", "tired", "sad", "tired and sad", None):
+    for prompt in WRIST_PROMPTS:
         style = encoder.embed([prompt])[0] if prompt else None
         for with_speech in (False, True):
             cond = Conditions(speech.audio if with_speech else None, speech.text if with_speech else None, style, 0.0)
@@ -415,8 +599,70 @@ def style_wrist_rows(
     return rows
 
 
+# ----- issue #17's targets ---------------------------------------------------------------------
+
+def _ratio_target(name: str, value: float, reference: float, lo: float, hi: float) -> dict[str, Any]:
+    ratio = value / reference if reference else float("inf")
+    return {"target": name, "figure": f"{value:.3g} vs capture {reference:.3g} ({ratio:.2f}x)", "passed": bool(lo <= ratio <= hi)}
+
+
+def _beats_target(name: str, a: dict[str, float], b: dict[str, float], key: str, margin: float = 3.0) -> dict[str, Any]:
+    # In standard errors of the difference of the two means (both rows have their own spread).
+    se = float(np.hypot(a[f"{key}_se"], b[f"{key}_se"]))
+    z = (a[key] - b[key]) / se if se > 0 else 0.0
+    return {"target": name, "figure": f"{a[key]:.4f} vs {b[key]:.4f}: {z:+.1f} SE", "passed": bool(z >= margin)}
+
+
+def judge_targets(report: dict) -> list[dict[str, Any]]:
+    """PASS/FAIL of each of issue #17's targets that this command measures (the speed target is the benchmark's)."""
+    rows = report["speech"]
+    cap, model, shuffled, silent = (rows[k] for k in ("capture", "model", "model_shuffled_audio", "model_without_audio"))
+    inf = float("inf")
+    out = [
+        _ratio_target("wrist acceleration p99 <= 1.3x capture's", model["wrist_acc_p99"], cap["wrist_acc_p99"], 0.0, 1.3),
+        _ratio_target("finger acceleration p99 <= 1.5x capture's", model["finger_acc_p99"], cap["finger_acc_p99"], 0.0, 1.5),
+        _ratio_target("FGD <= 2x capture's", model["FGD"], cap["FGD"], 0.0, 2.0),
+        _ratio_target("diversity >= 0.8x capture's", model["diversity"], cap["diversity"], 0.8, inf),
+        _ratio_target("wrist speed within 25 % of capture's", model["wrist_speed_cm_s"], cap["wrist_speed_cm_s"], 0.75, 1.25),
+        _ratio_target("wrist amplitude within 25 %", model["wrist_amplitude_cm"], cap["wrist_amplitude_cm"], 0.75, 1.25),
+        _ratio_target("head speed within 30 %", model["head_speed_cm_s"], cap["head_speed_cm_s"], 0.7, 1.3),
+        _ratio_target("finger speed within 30 %", model["finger_speed_cm_s"], cap["finger_speed_cm_s"], 0.7, 1.3),
+    ]
+    for key, label in (("beat_align", "BeatAlign"), ("lagged_coupling", "lagged coupling")):
+        out.append(_beats_target(f"{label}: model beats shuffled audio by >= 3 SE", model, shuffled, key))
+        out.append(_beats_target(f"{label}: model beats no audio by >= 3 SE", model, silent, key))
+    style = report["style_classifier"]
+    per = [r["top1_speech_gamma0"] for r in style["per_prompt"].values()]
+    out.append({"target": "style top-1 mean >= 0.80 (gamma 0, with speech)",
+                "figure": f"{style['generated_top1_speech_gamma0_mean']:.2f}",
+                "passed": bool(style["generated_top1_speech_gamma0_mean"] >= 0.80)})
+    out.append({"target": "style top-1 of each style >= 0.60", "figure": f"lowest {min(per):.2f}",
+                "passed": bool(min(per) >= 0.60)})
+    wr = report["style_wrists"]
+    fast = [wr[f"{p} +speech"] for p in ("excited", "active")]
+    slow = [wr[f"{p} +speech"] for p in ("tired", "sad")]
+    ordered = all(min(r[k] for r in fast) > max(r[k] for r in slow) for k in ("wrist_speed_cm_s", "wrist_amplitude_cm"))
+    out.append({"target": "excited/active faster and wider than tired/sad (with speech)",
+                "figure": f"{min(r['wrist_speed_cm_s'] for r in fast):.1f} vs {max(r['wrist_speed_cm_s'] for r in slow):.1f}"
+                          " cm/s", "passed": bool(ordered)})
+    return out
+
+
+def capture_coupling(report: dict) -> dict[str, dict[str, float]]:
+    """How far the capture's own coupling stands above the capture scored against shuffled speech: in standard errors
+    of the shuffles' mean (the test the model rows get) and in the shuffles' spread (one take against one shuffle)."""
+    cap, null = report["speech"]["capture"], report["capture_null"]
+    out = {}
+    for key in COUPLING:
+        diff = cap[key] - null[key]
+        out[key] = {"capture": cap[key], "shuffled_mean": null[key], "se": null[f"{key}_se"],
+                    "z_se": diff / null[f"{key}_se"] if null[f"{key}_se"] else 0.0,
+                    "z_sd": diff / null[f"{key}_sd"] if null[f"{key}_sd"] else 0.0}
+    return out
+
+
 def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | None = None, seeds: int = 10,
-                   eval_dir: Path = EVAL_DIR, speech_seeds: int = 60) -> dict:
+                   eval_dir: Path = EVAL_DIR, speech_seeds: int = 60, filmstrip: Path | None = None) -> dict:
     from gesticulate.diffusion.sampler import DEFAULT_DIR
     from gesticulate.text.encoder import default_encoder
 
@@ -426,33 +672,79 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
     if not takes:
         raise FileNotFoundError(f"no BEAT2 take with speech under {data_root / 'beat2'}")
     speech = held_out_speech(data_root, takes[0], enc)
-    report: dict = {"held_out_frames": speech.frames, "seeds": seeds, "speech_seeds": speech_seeds}
+    steps = steps or gen.cfg.sample_steps
+    report: dict = {"model": str(model_dir or DEFAULT_DIR), "steps": steps, "held_out_frames": speech.frames, "seeds": seeds,
+                    "speech_seeds": speech_seeds}
+    if filmstrip is not None:
+        write_filmstrip(gen, speech, filmstrip, steps)
+        report["filmstrip"] = str(filmstrip)
     if not (eval_dir / "eval_nets.pt").is_file():
         report["eval_nets"] = build_eval_nets(data_root, gen.normalizer, eval_dir)
     nets = EvalNets.load(eval_dir)
-    steps = steps or gen.cfg.sample_steps
-    report["speech"] = speech_rows(gen, nets, speech, load_bandai_clips(data_root, "train"), steps, speech_seeds)
-    report["style_classifier"] = style_classifier_rows(gen, nets, enc, load_bandai_clips(data_root, "holdout"), steps, seeds)
+    report["speech"], report["capture_null"] = speech_rows(gen, nets, speech, load_bandai_clips(data_root, "train"), steps,
+                                                           speech_seeds)
+    report["style_classifier"] = style_classifier_rows(gen, nets, enc, load_bandai_clips(data_root, "holdout"), speech,
+                                                       steps, seeds)
     report["style_wrists"] = style_wrist_rows(gen, enc, speech, steps, seeds)
+    report["capture_coupling"] = capture_coupling(report)
+    report["targets"] = judge_targets(report)
     return report
 
 
+FILMSTRIP_START_S, FILMSTRIP_SECONDS = 2.0, 8.0
+
+
+def write_filmstrip(gen: Generator, speech: HeldOutSpeech, path: Path, steps: int, seed: int = 0) -> None:
+    """Capture and the model (sample ``seed``) on 8 s of the held-out speech, its loudness under them."""
+    from gesticulate.diffusion.representation import features_to_motion
+    from gesticulate.evaluation.filmstrip import draw_filmstrip
+    from gesticulate.skeleton import canonical_skeleton
+
+    feats = gen.sample_features(Conditions(speech.audio, speech.text, None, 0.0), speech.frames, None, steps,
+                                np.random.default_rng(seed))
+    rows = [("capture (held out)", features_to_motion(speech.motion, canonical_skeleton(), FPS)),
+            (f"model, sample {seed}", features_to_motion(gen.normalizer.decode(feats.astype(np.float64)), canonical_skeleton(),
+                                                         FPS))]
+    draw_filmstrip(rows, path, FILMSTRIP_START_S, FILMSTRIP_SECONDS, loudness=(speech.log_energy, FPS),
+                   loudness_label="speech loudness (log energy), s from the held-out part's start")
+
+
+def _pm(r: dict, key: str, digits: int) -> str:
+    return f"{r[key]:.{digits}f} +- {r[f'{key}_se']:.{digits}f}"
+
+
 def format_report(report: dict) -> str:
-    lines = [f"held-out speech: {report['held_out_frames']} frames, {report['speech_seeds']} samples per condition "
-             f"(+- one standard error); style: {report['seeds']} samples per prompt"]
-    lines.append(f"{'condition':24s} {'FGD':>8s} {'Div':>7s} {'BeatAlign':>15s} {'E-S corr':>15s} {'wrist cm/s':>10s} "
-                 f"{'cm/s2':>6s}")
-    for name, r in report["speech"].items():
-        ba = f"{r['beat_align']:.3f} +- {r['beat_align_se']:.3f}"
-        es = f"{r['energy_speed_corr']:.3f} +- {r['energy_speed_corr_se']:.3f}"
-        lines.append(f"{name:24s} {r['FGD_vs_train_speech']:8.2f} {r['diversity']:7.2f} {ba:>15s} {es:>15s} "
-                     f"{r['wrist_speed_cm_s']:10.1f} {r['wrist_accel_cm_s2']:6.0f}")
+    lines = [f"model {report.get('model', '?')}, {report.get('steps', '?')} DDIM steps; held-out speech: "
+             f"{report['held_out_frames']} frames, {report['speech_seeds']} samples per condition "
+             f"(+- one standard error; capture is one take: FGD and diversity resampled by window); "
+             f"style: {report['seeds']} samples per prompt"]
+    rows = report["speech"]
+    lines.append(f"{'condition':22s} {'FGD':>16s} {'diversity':>13s} {'wrist acc p99':>15s} {'finger acc p99':>15s} "
+                 f"{'wrist cm/s':>12s} {'wrist ampl cm':>13s} {'head cm/s':>11s} {'finger cm/s':>11s}")
+    for name, r in rows.items():
+        lines.append(f"{name:22s} {_pm(r, 'FGD', 1):>16s} {_pm(r, 'diversity', 1):>13s} {_pm(r, 'wrist_acc_p99', 0):>15s} "
+                     f"{_pm(r, 'finger_acc_p99', 0):>15s} {_pm(r, 'wrist_speed_cm_s', 1):>12s} "
+                     f"{_pm(r, 'wrist_amplitude_cm', 1):>13s} {_pm(r, 'head_speed_cm_s', 1):>11s} "
+                     f"{_pm(r, 'finger_speed_cm_s', 1):>11s}")
+    lines.append(f"{'condition':22s} {'BeatAlign':>17s} {'lagged coupling':>17s} {'E-S corr':>17s} {'wrist acc mean':>15s}")
+    for name, r in rows.items():
+        lines.append(f"{name:22s} {_pm(r, 'beat_align', 4):>17s} {_pm(r, 'lagged_coupling', 4):>17s} "
+                     f"{_pm(r, 'energy_speed_corr', 4):>17s} {_pm(r, 'wrist_accel_mean_cm_s2', 0):>15s}")
+    for key, c in report.get("capture_coupling", {}).items():
+        lines.append(f"capture's own {key}: {c['capture']:.4f} against shuffled speech {c['shuffled_mean']:.4f} +- {c['se']:.4f}"
+                     f" ({c['z_se']:+.1f} SE of the shuffles' mean, {c['z_sd']:+.1f} of one shuffle's spread)")
     sc = report["style_classifier"]
-    gen_top = ", ".join(f"gamma {g:g}: {sc[f'generated_top1_mean_gamma{g:g}']:.2f}" for g in STYLE_GAMMAS)
-    lines.append(f"style classifier: real held-out top-1 {sc['real_holdout_top1']:.2f}; generated top-1 {gen_top}")
+    lines.append(f"style classifier: real held-out top-1 {sc['real_holdout_top1']:.2f}; generated top-1 "
+                 f"with speech gamma 0: {sc['generated_top1_speech_gamma0_mean']:.2f}, without speech "
+                 + ", ".join(f"gamma {g:g}: {sc[f'generated_top1_gamma{g:g}_mean']:.2f}" for g in STYLE_GAMMAS))
     for prompt, r in sc["per_prompt"].items():
         lines.append(f"  {prompt:12s} " + "  ".join(f"{k} {v:.2f}" for k, v in r.items()))
     lines.append(f"{'prompt':24s} {'wrist cm/s':>10s} {'amplitude cm':>12s}")
     for prompt, r in report["style_wrists"].items():
         lines.append(f"{prompt:24s} {r['wrist_speed_cm_s']:10.1f} {r['wrist_amplitude_cm']:12.1f}")
+    targets = report.get("targets", [])
+    lines.append(f"issue #17 targets: {sum(t['passed'] for t in targets)} of {len(targets)} pass "
+                 "(speed: benchmarks/bench_generator.py)")
+    for t in targets:
+        lines.append(f"  {'PASS' if t['passed'] else 'FAIL'}  {t['target']}: {t['figure']}")
     return "\n".join(lines)
