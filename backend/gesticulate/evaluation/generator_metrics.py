@@ -676,7 +676,7 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
     report: dict = {"model": str(model_dir or DEFAULT_DIR), "steps": steps, "held_out_frames": speech.frames, "seeds": seeds,
                     "speech_seeds": speech_seeds}
     if filmstrip is not None:
-        write_filmstrip(gen, speech, filmstrip, steps)
+        write_filmstrip([(f"model, sample 0 ({steps} steps)", gen)], speech, filmstrip, steps)
         report["filmstrip"] = str(filmstrip)
     if not (eval_dir / "eval_nets.pt").is_file():
         report["eval_nets"] = build_eval_nets(data_root, gen.normalizer, eval_dir)
@@ -694,19 +694,20 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
 FILMSTRIP_START_S, FILMSTRIP_SECONDS = 2.0, 8.0
 
 
-def write_filmstrip(gen: Generator, speech: HeldOutSpeech, path: Path, steps: int, seed: int = 0) -> None:
-    """Capture and the model (sample ``seed``) on 8 s of the held-out speech, its loudness under them."""
+def write_filmstrip(models: list[tuple[str, Generator]], speech: HeldOutSpeech, path: Path, steps: int | None = None,
+                    seed: int = 0) -> None:
+    """Capture and each model (its sample ``seed``, no prompt) on 8 s of the held-out speech, its loudness under them."""
     from gesticulate.diffusion.representation import features_to_motion
     from gesticulate.evaluation.filmstrip import draw_filmstrip
     from gesticulate.skeleton import canonical_skeleton
 
-    feats = gen.sample_features(Conditions(speech.audio, speech.text, None, 0.0), speech.frames, None, steps,
-                                np.random.default_rng(seed))
-    rows = [("capture (held out)", features_to_motion(speech.motion, canonical_skeleton(), FPS)),
-            (f"model, sample {seed}", features_to_motion(gen.normalizer.decode(feats.astype(np.float64)), canonical_skeleton(),
-                                                         FPS))]
+    rows = [("capture (held out)", features_to_motion(speech.motion, canonical_skeleton(), FPS))]
+    for label, gen in models:
+        feats = gen.sample_features(Conditions(speech.audio, speech.text, None, 0.0), speech.frames, None,
+                                    steps or gen.cfg.sample_steps, np.random.default_rng(seed))
+        rows.append((label, features_to_motion(gen.normalizer.decode(feats.astype(np.float64)), canonical_skeleton(), FPS)))
     draw_filmstrip(rows, path, FILMSTRIP_START_S, FILMSTRIP_SECONDS, loudness=(speech.log_energy, FPS),
-                   loudness_label="speech loudness (log energy), s from the held-out part's start")
+                   loudness_label="speech loudness (log energy); seconds from the start of the held-out part")
 
 
 def _pm(r: dict, key: str, digits: int) -> str:
