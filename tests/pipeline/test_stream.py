@@ -20,8 +20,8 @@ from gesticulate.pipeline import SynthesisError, SynthesisRequest, SynthesisResu
 from gesticulate.pipeline.compose import place_clips
 from gesticulate.pipeline.conditions import speech_frames
 from gesticulate.pipeline.pauses import rest_weights
-from gesticulate.pipeline.stream import LEAD_SLACK, SETTLE_MARGIN, Piece, _joined, stream_chunks, synthesize_streamed
-from gesticulate.transcript.vad import Chunk, plan_chunks
+from gesticulate.pipeline.stream import LEAD_S, LEAD_SLACK, RAMP, SETTLE_MARGIN, Piece, stream_chunks, synthesize_streamed
+from gesticulate.transcript.vad import cut_points, plan_chunks
 
 from .conftest import espeak
 
@@ -96,16 +96,48 @@ def test_pieces_laid_end_to_end_are_the_finished_take(synthesizer: Synthesizer, 
     assert first["start"] == 0 and first["total"] == n and first["joints"] == doc["joints"] and first["fps"] == 30
 
 
-def test_the_first_chunk_is_cut_short_the_rest_are_the_batch_chunks(long_speech: DecodedAudio) -> None:
-    batch = plan_chunks(long_speech.samples, long_speech.sample_rate)
-    lead = 4.0  # the take is one 12 s chunk: shorter than the default lead
-    chunks = stream_chunks(long_speech.samples, long_speech.sample_rate, lead)
-    rate = long_speech.sample_rate
-    whole = (batch[0].end - batch[0].start) / rate + 1.0  # a lead the first chunk fits in: nothing is cut
-    assert stream_chunks(long_speech.samples, rate, whole) == batch
-    assert chunks[0].start == batch[0].start and chunks[-1].end == batch[-1].end
-    assert (chunks[0].end - chunks[0].start) / rate <= lead * LEAD_SLACK < (batch[0].end - batch[0].start) / rate
-    assert chunks[2:] == batch[1:] and chunks[1].end == batch[0].end == chunks[1].end and chunks[0].end == chunks[1].start
+def bursts(spans: list[tuple[float, float]], total: float, rate: int) -> NDArray[np.float32]:
+    """Speech-like tone bursts over a faint noise floor."""
+    t = np.arange(round(total * rate)) / rate
+    x = np.random.default_rng(1).normal(0, 1e-3, len(t))
+    for a, b in spans:
+        on = (t >= a) & (t < b)
+        x[on] += 0.3 * np.sin(2 * np.pi * 220 * t[on]) * (1 + 0.5 * np.sin(2 * np.pi * 4 * t[on]))
+    return x.astype(np.float32)
+
+
+def test_the_first_chunk_ends_at_the_first_pause_after_the_lead(long_speech: DecodedAudio) -> None:
+    x, rate = long_speech.samples, long_speech.sample_rate
+    planned = plan_chunks(x, rate)
+    chunks = stream_chunks(x, rate)
+    assert chunks[0].start == planned[0].start and chunks[-1].end == planned[-1].end
+    assert all(a.end == b.start for a, b in itertools.pairwise(chunks)), "contiguous: every word is in one chunk"
+    pauses = [c for c in cut_points(x, rate) if c >= LEAD_S * rate]
+    assert chunks[0].end == pauses[0], "the first pause after the lead"
+    assert chunks[0].end / rate <= LEAD_S * LEAD_SLACK
+    assert {c.end for c in chunks[:-1]} <= set(cut_points(x, rate)) | {c.end for c in planned}, "every cut in a pause"
+
+
+def test_later_chunks_grow_with_the_speech_before_them() -> None:
+    rate = 16000
+    # A phrase every 1.5 s for 100 s: pauses everywhere, so only the limits decide.
+    x = bursts([(t, t + 1.2) for t in np.arange(0.5, 100.0, 1.5)], 101.0, rate)
+    chunks = stream_chunks(x, rate, lead_s=4.0, join_s=20.0)
+    start = chunks[0].start
+    spans = [(c.end - c.start) / rate for c in chunks]
+    for c, span in zip(chunks[1:-1], spans[1:-1], strict=True):
+        assert span <= min(20.0, max(4.0, RAMP * (c.start - start) / rate)) + 1e-9
+        assert span >= min(20.0, max(4.0, RAMP * (c.start - start) / rate)) - 1.5, "as long as the limit allows"
+    assert spans[1] < 12.0 < max(spans) and max(spans) <= 20.0
+    assert len(chunks) < 10, "few Whisper calls: each costs its encoder pass"
+
+
+def test_speech_without_a_pause_is_cut_at_its_quietest_frame() -> None:
+    rate = 16000
+    x = bursts([(0.2, 30.0)], 30.5, rate)
+    x[round(7.4 * rate) : round(7.41 * rate)] = 0.0
+    chunks = stream_chunks(x, rate)
+    assert abs(chunks[0].end / rate - 7.4) < 0.011 and len(chunks) >= 2
 
 
 def test_recognised_stream_gives_words_and_a_whole_take(synthesizer: Synthesizer, long_speech: DecodedAudio) -> None:
@@ -135,9 +167,3 @@ def test_the_shortest_take_is_one_piece(synthesizer: Synthesizer) -> None:
     result, pieces = synthesizer_stream(synthesizer, blip, SynthesisRequest())
     assert result.motion.num_frames == 3 and [p.motion.num_frames for _, p in pieces] == [3]
     assert set(result.timings) >= {"transcribe", "retrieve", "generate", "blend", "first_piece", "stream"}
-
-
-def test_later_chunks_are_joined_up_to_a_whisper_window() -> None:
-    s = 16000
-    chunks = [Chunk(0, 10 * s), Chunk(11 * s, 20 * s), Chunk(21 * s, 35 * s), Chunk(36 * s, 50 * s), Chunk(51 * s, 90 * s)]
-    assert _joined(chunks, s, 30.0) == [Chunk(0, 10 * s), Chunk(11 * s, 35 * s), Chunk(36 * s, 50 * s), Chunk(51 * s, 90 * s)]

@@ -116,3 +116,27 @@ def test_words_past_the_analysed_features_are_still_scored(retriever) -> None:
     frames, seg, f0 = retriever.query(words, feats, words[0].start, words[-1].end)
     assert f0 == 60 and np.all(np.isfinite(frames)) and np.all(np.isfinite(seg))
     assert isinstance(retriever.retrieve_features(words, feats), list)
+
+
+@needs_model
+@needs_espeak
+def test_a_window_asked_about_again_comes_from_the_cache(retriever, tmp_path) -> None:
+    from dataclasses import replace
+
+    from gesticulate.audio.features import audio_features
+
+    y, words = _speak("Let me count: one, two, three. Then wave goodbye to everyone here.", tmp_path / "c.wav")
+    feats = audio_features(y)
+    loose = replace(retriever, margin=-2.0)  # every window's best unit is a candidate
+    fresh = loose.candidates(words, feats)
+    cache: dict = {}
+    assert loose.candidates(words[:6], feats, cache)  # a stream asks about the first words first
+    encoded: list[int] = []
+    speech = loose.speech
+    counting = replace(loose)
+    counting.speech = type("Counting", (), {"encode": lambda self, *a: encoded.append(1) or speech.encode(*a)})()
+    again = counting.candidates(words, feats, cache)
+    assert again == fresh, "the cache changes nothing"
+    windows = sum(max(1, len(words) - n + 1) for n in (3, 5, 7))
+    assert 0 < len(encoded) < windows, "the windows of the first words are not encoded again"
+    assert counting.candidates(words, feats[:60], cache) != [] and len(cache) > windows, "fewer features: asked anew"

@@ -61,3 +61,16 @@ def test_neighbours_join_up_to_the_target_length() -> None:
     assert chunks[0][0] < 0.5 and 5.5 < chunks[0][1] < 6.0  # the first two joined: 5 s
     assert 6.0 < chunks[1][0] < 6.5 and chunks[1][1] < 9.0  # the third would make 8.5 s: alone
     assert chunks[2][0] > 11.0  # after a pause longer than max_join_gap_s: never joined
+
+
+def test_cut_points_lie_in_the_middle_of_pauses() -> None:
+    from gesticulate.transcript.vad import cut_points, quietest_sample
+
+    x = tone_bursts([(0.5, 1.5), (2.5, 4.0), (4.6, 6.0)], 7.0)
+    cuts = [c / RATE for c in cut_points(x, RATE)]
+    assert len(cuts) == 2 and abs(cuts[0] - 2.0) < 0.05 and abs(cuts[1] - 4.3) < 0.05
+    assert cut_points(np.zeros(RATE, np.float32), RATE) == []
+    # Without a pause, the quietest 10 ms frame in the range.
+    y = tone_bursts([(0.0, 3.0)], 3.0)
+    y[round(1.7 * RATE) : round(1.71 * RATE)] = 0.0
+    assert abs(quietest_sample(y, RATE, RATE, 2 * RATE) / RATE - 1.7) < 0.011

@@ -21,13 +21,16 @@ Where a streamed take may differ from the batch one (README, "Streamed takes"):
 - the seam regions of eq. 26 are redrawn with their own random numbers, as they become ready (the
   batch run redraws them all in one batch after generation), so those frames differ, the settled
   motion within a second of them, and the ground path after them by a constant offset;
-- recognition: each chunk is recognised with the words before it as context (a first chunk over
-  ``LEAD_S * LEAD_SLACK`` is cut: the first gesture waits for it).
+- recognition: the chunks are cut differently (``stream_chunks``: a short first one, the first gesture waits
+  for it), and each is recognised with the words before it as context;
+- the first window is drawn once the first chunk's words reach ``LOOKAHEAD_S`` past it, without the look-back
+  of ``OPEN_WORDS``: a unit that only a retrieval window reaching into the second chunk would put there is left out.
 With a transcript all words are known at once and only the seam regions differ (tested).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import queue
 import threading
@@ -61,27 +64,27 @@ from gesticulate.pipeline.synthesize import (
     Synthesizer,
     frames_for,
 )
-from gesticulate.retrieval.inference import WINDOW_WORDS, Placement
+from gesticulate.retrieval.inference import WINDOW_WORDS, Placement, WindowCache
 from gesticulate.skeleton import canonical_skeleton
 from gesticulate.text.frames import frame_text_features
 from gesticulate.transcript.recognizer import Transcription
-from gesticulate.transcript.vad import Chunk, VadConfig, plan_chunks
+from gesticulate.transcript.vad import Chunk, cut_points, plan_chunks, quietest_sample
 from gesticulate.transcript.words import Word, normalize_word
 
 Array = NDArray[np.float32]
 T = TypeVar("T")
 
-# A first speech chunk longer than this is cut to about this long: the first window waits for its
-# words. It needs the words of its 3.7 s, the look-ahead after them and the last words of a
-# retrieval window beyond (about 8 s of speech at a talking pace); Whisper's first call then reads
-# 8 s instead of up to 19 s (measured at load 2-6: first piece 5.2-5.8 s after the upload with
-# 15 s, the lead's figures in README "Streamed takes" with 8 s). Later chunks are the batch plan's.
-LEAD_S = 8.0
-LEAD_SLACK = 1.25  # a first chunk up to this many times LEAD_S is left whole
-# The chunks after the first are joined up to this span: one Whisper call reads 30 s, so 15 s
-# chunks cost twice the calls (measured on the BEAT2 take: recognition 25 s streamed in 15 s
-# chunks against 9.5 s for the batch run).
+# The first speech chunk ends at the first pause after this time of the take: the first window (3.7 s) is drawn
+# once the words up to LOOKAHEAD_S after it are known (``frontier``). Whisper's cost is mostly its fixed 30 s
+# encoder pass (0.8 s of one core) plus ~0.02 s a word: a short first chunk is what makes the first gesture early.
+LEAD_S = 6.0
+LEAD_SLACK = 1.5  # no pause before LEAD_S * LEAD_SLACK: the first chunk is cut at its quietest frame there
+# Each later chunk spans at most RAMP times the speech before it, so the motion ahead of the page grows with every
+# chunk (recognising L seconds costs ~0.8 s + 0.07 L), and at most JOIN_S: one Whisper call reads 30 s, and
+# every call costs the encoder's pass again.
+RAMP = 2.0
 JOIN_S = 30.0
+MIN_CHUNK_S = 2.0  # no chunk shorter than this, unless the speech is
 # Pieces go out at once while less than this much motion is published ahead of where the page
 # plays (counted from the first piece); further ahead, seams are joined once per recognised chunk,
 # in bigger batches.
@@ -129,29 +132,35 @@ Publish = Callable[[Piece], None]
 # --- hearing: the one place that calls the recogniser --------------------------------------------------------------
 
 def stream_chunks(samples: NDArray, rate: int, lead_s: float = LEAD_S, join_s: float = JOIN_S) -> list[Chunk]:
-    """The batch recogniser's chunks, the first cut at a pause to about ``lead_s`` (its words are needed first),
-    the later ones joined while they span at most ``join_s``."""
-    chunks = _joined(plan_chunks(samples, rate), rate, join_s)
-    if not chunks or (chunks[0].end - chunks[0].start) <= lead_s * LEAD_SLACK * rate:
-        return chunks
-    first = chunks[0]
-    vad = VadConfig(target_chunk_s=lead_s, max_chunk_s=lead_s * LEAD_SLACK, pad_s=0.0)
-    parts = plan_chunks(samples[first.start : first.end], rate, vad)
-    if not parts or parts[0].end >= first.end - first.start:
-        return chunks
-    cut = first.start + parts[0].end
-    return [Chunk(first.start, cut), Chunk(cut, first.end), *chunks[1:]]
+    """Contiguous chunks over the speech, cut in pauses: the first at the first pause after ``lead_s`` of the take,
+    each later one as long as it may be (``RAMP`` times the speech before it, at most ``join_s``).
 
+    Silences inside a chunk cost nothing: the recogniser's own VAD drops them.
+    """
+    planned = plan_chunks(samples, rate)
+    if not planned:
+        return []
+    start, end = planned[0].start, planned[-1].end
+    cuts = np.array(sorted({*cut_points(samples, rate), *(c.end for c in planned[:-1])}), dtype=np.int64)
+    shortest = round(MIN_CHUNK_S * rate)
 
-def _joined(chunks: list[Chunk], rate: int, join_s: float) -> list[Chunk]:
-    """The first chunk as it is, the later ones joined (pauses between them included) up to ``join_s`` each."""
-    out = chunks[:1]
-    for c in chunks[1:]:
-        if len(out) > 1 and c.end - out[-1].start <= join_s * rate:
-            out[-1] = Chunk(out[-1].start, c.end)
-        else:
-            out.append(c)
-    return out
+    def limit(a: int) -> int:  # samples the chunk from ``a`` may span
+        return round(min(join_s, max(lead_s, RAMP * (a - start) / rate)) * rate)
+
+    bounds = [start]
+    # The first: the earliest pause after the lead (and after some speech, when the speech starts late).
+    lo = max(round(lead_s * rate), start + shortest)
+    hi = lo + round(lead_s * (LEAD_SLACK - 1) * rate)
+    if end - hi > shortest:
+        after = cuts[(cuts >= lo) & (cuts <= hi)]
+        bounds.append(int(after[0]) if len(after) else quietest_sample(samples, rate, lo, hi))
+    # The later ones: the latest pause within the limit.
+    while end - bounds[-1] > limit(bounds[-1]):
+        a = bounds[-1]
+        within = cuts[(cuts >= a + shortest) & (cuts <= a + limit(a))]
+        bounds.append(int(within[-1]) if len(within) else quietest_sample(samples, rate, a + limit(a) // 2, a + limit(a)))
+    bounds.append(end)
+    return [Chunk(a, b) for a, b in itertools.pairwise(bounds) if b > a]
 
 
 def recognize_chunk(synth: Synthesizer, samples: NDArray, rate: int, chunk: Chunk, known: list[Word]) -> Transcription:
@@ -257,6 +266,7 @@ class _Stream:
     published: int = 0
     pieces: int = 0
     first_piece_s: float | None = None
+    judged: WindowCache = field(default_factory=dict)  # retrieval windows already asked about
     spent: dict[str, float] = field(default_factory=dict)  # seconds per stage
     t0: float = field(default_factory=time.perf_counter)
 
@@ -282,14 +292,22 @@ class _Stream:
         self.step = w - s
         self.embedding = self.synth.encoder.embed([self.request.style])[0] if self.request.style else None
 
-    # What may be drawn: frames before ``frontier`` have every unit that reaches them on the timeline.
     def frontier(self, final: bool) -> int:
+        """Frames before this one have every unit that can reach them known (the words of every retrieval window
+        that could place one are heard); a unit found later starts at or after it."""
         if final or math.isinf(self.horizon):
             return self.n_frames
         open_from = self.horizon
         if self.words:
             open_from = min(open_from, self.words[max(0, len(self.words) - OPEN_WORDS)].start)
         return int(np.clip(math.floor((open_from - LOOKAHEAD_S) * FPS), 0, self.n_frames))
+
+    def draw_frontier(self, final: bool) -> int:
+        """What may be drawn: the frontier, but the first window waits only for ``LOOKAHEAD_S`` of words after it."""
+        if self.generated or final or math.isinf(self.horizon):
+            return self.frontier(final)
+        heard = min(math.floor((self.horizon - LOOKAHEAD_S) * FPS), self.step, self.n_frames)
+        return max(self.frontier(final), heard)
 
     def conditions(self) -> Conditions:
         """The conditions from what is known (the batch run's when everything is): frames past the words heard are zeros."""
@@ -310,7 +328,8 @@ class _Stream:
             return
         first = self._first_open_word()
         feats = self.features.raw[: self.features.ready]
-        placements = [replace(p, word=p.word + first) for p in self.synth.retriever.retrieve_features(self.words[first:], feats)]
+        found = self.synth.retriever.retrieve_features(self.words[first:], feats, self.judged)
+        placements = [replace(p, word=p.word + first) for p in found]
         taken = [c.placement for c in self.clips]
         gap = self.synth.retriever.min_gap  # the retriever's own spacing between units
         new = [p for p in placements if self.generated <= round(p.start * FPS) < frontier
@@ -411,8 +430,8 @@ class _Stream:
         """Frames before this one are final: settled with final motion on both sides, nothing left to change them."""
         edge = min(self.generated, self.n_frames)
         if not final:
-            # A unit still to come starts at the frontier; its cross-fade reaches ``fade`` frames before it.
-            edge = min(edge, self.frontier(final) - self.synth.seams.fade)
+            # A unit still to come starts at the frontier and in undrawn frames; its seam reaches ``fade`` frames before it.
+            edge = min(edge, max(self.frontier(final), self.generated) - self.synth.seams.fade)
         if self.seamed < len(self.clips):
             clip = self.clips[self.seamed]
             side = replace(clip, fade_out=0) if not self.opened else replace(clip, fade_in=0)
@@ -459,7 +478,7 @@ class _Stream:
         """Everything the words and features known now allow: units, windows, seams, published frames."""
         if self.published == 0:  # words are in: the progress moves on from recognition before the first piece
             _report(self.progress, "retrieve", 0.0)
-        frontier = self.frontier(final)
+        frontier = self.draw_frontier(final)
         if frontier < self.n_frames:
             frontier = max(0, min(frontier, self.features.wait(frontier + SETTLE_MARGIN) - SETTLE_MARGIN))
         else:

@@ -52,6 +52,25 @@ class Placement:
     score: float  # the unit's score less the no-gesture score
 
 
+@dataclass(frozen=True)
+class _Verdict:
+    unit: int
+    score: float  # over the no-gesture score
+    word: int  # the matched word, in its window
+
+
+# A window (its words with their times, the feature frames it reads) -> its verdict. The int8 MiniLM is run on
+# one window at a time: it quantises by the range over its whole batch, so a batched window scores differently
+# (on the BEAT2 take 2 of 8 placements moved).
+WindowCache = dict[tuple[object, ...], "_Verdict | None"]
+
+
+def _feature_span(n_features: int, t0: float, t1: float) -> tuple[int, int]:
+    """The feature frames a window [t0, t1) reads, of the ``n_features`` analysed so far."""
+    f0 = int(np.floor(t0 * FPS))
+    return f0, max(f0 + 8, min(n_features, int(np.ceil(t1 * FPS))))
+
+
 class KeywordIndex:
     """Which types' keywords (words or phrases, with their regular inflections) a list of words mentions."""
 
@@ -160,8 +179,7 @@ class Retriever:
         """Encode the window [t0, t1) of the utterance's (frames, 44) raw features; returns frames, segment, first frame."""
         from gesticulate.audio.features import normalize
 
-        f0 = int(np.floor(t0 * FPS))
-        f1 = max(f0 + 8, min(len(features), int(np.ceil(t1 * FPS))))
+        f0, f1 = _feature_span(len(features), t0, t1)
         audio = features[f0:f1]
         if len(audio) == 0:  # words past the features analysed so far (a live stream): no audio evidence
             audio = np.zeros((8, features.shape[1]), np.float32)
@@ -190,33 +208,49 @@ class Retriever:
         feats = audio_features(np.asarray(audio, np.float32), sr)
         return self.retrieve_features(spoken, feats)
 
-    def candidates(self, said: list[Word], feats: NDArray) -> list[Placement]:
+    def candidates(self, said: list[Word], feats: NDArray, cache: WindowCache | None = None) -> list[Placement]:
+        """Every window's best unit where it beats no gesture; each window's verdict kept in ``cache`` (a stream
+        asks again about words it asked about before)."""
         cands: list[Placement] = []
         for n in WINDOW_WORDS:
             for s in range(0, max(1, len(said) - n + 1)):
                 win = said[s : s + n]
-                spoken = self.spoken_units(win) if self.keyword_gate else None
-                if spoken is not None and not spoken.any():
-                    continue  # no unit could win this window: skip the encoders
-                frames, seg, f0 = self.query(win, feats, win[0].start, win[-1].end + TAIL_S)
-                scores, null = self.scores(seg)
-                if spoken is not None:
-                    scores = np.where(spoken, scores, -np.inf)
-                best = int(np.argmax(scores))
-                score = float(scores[best]) - null
-                if score < (self.margin or 0.0):
+                span = _feature_span(len(feats), win[0].start, win[-1].end + TAIL_S)
+                key = (tuple((w.text, w.start, w.end) for w in win), span)
+                if cache is not None and key in cache:
+                    verdict = cache[key]
+                else:
+                    verdict = self._judge(win, feats)
+                    if cache is not None:
+                        cache[key] = verdict
+                if verdict is None:
                     continue
-                k = self._matched_word(win, frames, f0, best)
-                u = self.units[best]
+                u = self.units[verdict.unit]
                 dur = u["frames"] / u["fps"]
-                w = said[s + k]
+                w = said[s + verdict.word]
                 start = max(0.0, w.start - dur / 3)
-                cands.append(Placement(u["id"], u["type"], start, start + dur, s + k, w.text, score))
+                cands.append(Placement(u["id"], u["type"], start, start + dur, s + verdict.word, w.text, verdict.score))
         return cands
 
-    def retrieve_features(self, said: list[Word], feats: NDArray) -> list[Placement]:
+    def _judge(self, win: list[Word], feats: NDArray) -> _Verdict | None:
+        """The window's best unit, its score over no gesture and its matched word; None where no unit wins."""
+        spoken = self.spoken_units(win) if self.keyword_gate else None
+        if spoken is not None and not spoken.any():
+            return None  # no unit could win this window: skip the encoders
+        frames, seg, f0 = self.query(win, feats, win[0].start, win[-1].end + TAIL_S)
+        scores, null = self.scores(seg)
+        if spoken is not None:
+            scores = np.where(spoken, scores, -np.inf)
+        best = int(np.argmax(scores))
+        score = float(scores[best]) - null
+        if score < (self.margin or 0.0):
+            return None
+        return _Verdict(best, score, self._matched_word(win, frames, f0, best))
+
+    def retrieve_features(self, said: list[Word], feats: NDArray, cache: WindowCache | None = None) -> list[Placement]:
+        """The units to play: candidates best first, none overlapping another or closer than ``min_gap``."""
         chosen: list[Placement] = []
-        for c in sorted(self.candidates(said, feats), key=lambda p: -p.score):
+        for c in sorted(self.candidates(said, feats, cache), key=lambda p: -p.score):
             if all(c.end + self.min_gap <= o.start or c.start >= o.end + self.min_gap for o in chosen):
                 chosen.append(c)
         return choose_hands(sorted(chosen, key=lambda p: p.start), said, self._doc)

@@ -98,6 +98,21 @@ def plan_chunks(samples: np.ndarray, rate: int, config: VadConfig = VadConfig())
     return merged
 
 
+def cut_points(samples: np.ndarray, rate: int, config: VadConfig = VadConfig()) -> list[int]:
+    """Sample indexes in the middle of every pause between speech (at least ``min_pause_s``): cuts that split no word."""
+    mask = speech_mask(samples, rate, config)
+    hop = max(1, round(config.frame_s * rate))
+    return [(a + b) // 2 * hop for a, b in _runs(~mask) if a > 0 and b < len(mask)]
+
+
+def quietest_sample(samples: np.ndarray, rate: int, lo: int, hi: int, config: VadConfig = VadConfig()) -> int:
+    """The start of the quietest frame in samples ``lo .. hi``: where to cut speech that has no pause."""
+    hop = max(1, round(config.frame_s * rate))
+    a, b = lo // hop, max(lo // hop + 1, hi // hop)
+    db = frame_energy_db(samples[a * hop : b * hop], rate, config.frame_s)
+    return (a + int(np.argmin(db))) * hop if len(db) else lo
+
+
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
     return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
