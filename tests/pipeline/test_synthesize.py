@@ -104,3 +104,12 @@ def test_user_errors_are_synthesis_errors(synthesizer: Synthesizer, speech: Deco
 def test_long_or_odd_style_prompts_are_cut_not_refused() -> None:
     req = SynthesisRequest(style="excité 😀 " * 2000 + "\n\t").checked()
     assert len(req.style) <= 200 and "\n" not in req.style
+
+
+def test_models_loading_in_the_background_fail_where_they_are_first_used(tmp_path) -> None:
+    from gesticulate.transcript.engines import AsrConfig
+
+    synth = Synthesizer.load(tmp_path, threads=1, asr=AsrConfig(engine="pocketsphinx"), background=True)
+    assert synth.recognizer.engine == "pocketsphinx", "the recogniser is ready at once"
+    with pytest.raises(FileNotFoundError, match="minilm"):
+        synth.generator  # noqa: B018 - the property waits for the loading thread and raises its error

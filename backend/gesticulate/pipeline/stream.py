@@ -519,7 +519,6 @@ def synthesize_streamed(
     timings = dict(timings or {})
     n_frames = frames_for(len(audio.samples), audio.sample_rate)
     track = FeatureTrack(audio.samples, n_frames)
-    run = _Stream(synth, req, n_frames, track, publish, progress)
     _report(progress, "transcribe", 0.0)
     heard: queue.Queue[Heard | BaseException | None] = queue.Queue()
     first_heard: Transcription | None = None  # what the take records of its recognition
@@ -539,9 +538,11 @@ def synthesize_streamed(
         except BaseException as err:  # handed to the drawing thread, which raises it
             heard.put(err)
 
+    # Recognition first: it needs only the recogniser, so the drawing models may still be loading (a fresh CLI).
     listener = threading.Thread(target=listen, name="stream-hear", daemon=True)
     listener.start()
     try:
+        run = _Stream(synth, req, n_frames, track, publish, progress)
         while (item := heard.get()) is not None:
             if isinstance(item, BaseException):
                 raise item

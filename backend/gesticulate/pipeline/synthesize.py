@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -110,27 +110,72 @@ class SynthesisResult:
 
 
 @dataclass
-class Synthesizer:
+@dataclass(frozen=True)
+class GestureModels:
+    """What draws the motion: the generator, the retriever and its library, the text encoder."""
+
     generator: Generator
     retriever: Retriever
     library: GestureLibrary
     encoder: TextEncoder
-    recognizer: Recognizer
-    threads: int = 2
-    seams: SeamConfig = field(default_factory=SeamConfig)
 
     @classmethod
-    def load(cls, models_dir: Path = MODELS_DIR, threads: int = 2, asr: AsrConfig | None = None) -> Synthesizer:
-        """Every model, loaded once; `asr` None: the recogniser the environment names (Whisper by default)."""
+    def load(cls, models_dir: Path = MODELS_DIR, threads: int = 2) -> GestureModels:
         from gesticulate.text.encoder import default_encoder
 
         encoder = default_encoder(str(models_dir / "text"))
         generator = Generator.load(models_dir / "generator", threads=threads)
         retriever = Retriever(models_dir / "retrieval", threads=1, encoder=encoder)
-        # librosa's first call imports and compiles (numba) for ~7 s: pay it here, not in the first take.
+        # librosa's first call imports and compiles (numba) for ~3 s: pay it here, not in the first take.
         audio_features(np.zeros(DEFAULT_SAMPLE_RATE, np.float32), DEFAULT_SAMPLE_RATE, FPS)
-        recognizer = load_recognizer(asr or AsrConfig.from_env(threads=threads))
-        return cls(generator, retriever, load_library(models_dir / "library"), encoder, recognizer, threads)
+        return cls(generator, retriever, load_library(models_dir / "library"), encoder)
+
+
+@dataclass
+class Synthesizer:
+    """Every model of the pipeline, loaded once. The drawing models may still be loading in a thread
+    (``load(background=True)``): the first use waits for them, and a loading error is raised there."""
+
+    loading: GestureModels | Future[GestureModels]
+    recognizer: Recognizer
+    threads: int = 2
+    seams: SeamConfig = field(default_factory=SeamConfig)
+
+    @classmethod
+    def load(cls, models_dir: Path = MODELS_DIR, threads: int = 2, asr: AsrConfig | None = None,
+             background: bool = False) -> Synthesizer:
+        """`asr` None: the recogniser the environment names (Whisper by default). ``background``: the drawing models
+        load beside the recogniser and its first chunk (a fresh command line: recognition comes first anyway)."""
+        models: GestureModels | Future[GestureModels]
+        if background:
+            pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="load-models")
+            models = pool.submit(GestureModels.load, models_dir, threads)
+            pool.shutdown(wait=False)
+        else:
+            models = GestureModels.load(models_dir, threads)
+        return cls(models, load_recognizer(asr or AsrConfig.from_env(threads=threads)), threads)
+
+    @property
+    def models(self) -> GestureModels:
+        if isinstance(self.loading, Future):
+            self.loading = self.loading.result()
+        return self.loading
+
+    @property
+    def generator(self) -> Generator:
+        return self.models.generator
+
+    @property
+    def retriever(self) -> Retriever:
+        return self.models.retriever
+
+    @property
+    def library(self) -> GestureLibrary:
+        return self.models.library
+
+    @property
+    def encoder(self) -> TextEncoder:
+        return self.models.encoder
 
     def synthesize_file(
         self, data: bytes | Path, request: SynthesisRequest, progress: Progress | None = None, max_seconds: float | None = None,
@@ -215,4 +260,4 @@ def _report(progress: Progress | None, stage: str, fraction: float) -> None:
         progress(stage, float(np.clip(fraction, 0.0, 1.0)))
 
 
-__all__ = ["STAGES", "STAGE_WEIGHTS", "SynthesisError", "SynthesisRequest", "SynthesisResult", "Synthesizer"]
+__all__ = ["STAGES", "STAGE_WEIGHTS", "GestureModels", "SynthesisError", "SynthesisRequest", "SynthesisResult", "Synthesizer"]
