@@ -24,7 +24,7 @@ Where a streamed take may differ from the batch one (README, "Streamed takes"):
 - recognition: the chunks are cut differently (``stream_chunks``: a short first one, the first gesture waits
   for it), and each is recognised with the words before it as context;
 - the first window is drawn once the first chunk's words reach ``LOOKAHEAD_S`` past it, without the look-back
-  of ``OPEN_WORDS``: a unit that only a retrieval window reaching into the second chunk would put there is left out.
+  of ``OPEN_WORDS``: a unit that would start in it where the look-back does not reach yet is left out.
 With a transcript all words are known at once and only the seam regions differ (tested).
 """
 
@@ -346,7 +346,8 @@ class _Stream:
         return int(np.clip(math.floor((open_from - LOOKAHEAD_S) * FPS), 0, self.n_frames))
 
     def draw_frontier(self, final: bool) -> int:
-        """What may be drawn: the frontier, but the first window waits only for ``LOOKAHEAD_S`` of words after it."""
+        """What may be drawn: the frontier, but the first window waits only for ``LOOKAHEAD_S`` of words after it
+        (a unit that would start in it past the frontier is left out: a later word might still outbid it)."""
         if self.generated or final or math.isinf(self.horizon):
             return self.frontier(final)
         heard = min(math.floor((self.horizon - LOOKAHEAD_S) * FPS), self.step, self.n_frames)
@@ -528,7 +529,9 @@ class _Stream:
             frontier = max(0, min(frontier, self.features.wait(frontier + SETTLE_MARGIN) - SETTLE_MARGIN))
         else:
             self.features.wait(self.n_frames)
-        self.timed("retrieve", lambda: self.settle_units(frontier))
+        # Units settle only where no later word can change which ones win (the first window may be drawn before that).
+        settled = min(frontier, self.frontier(final))
+        self.timed("retrieve", lambda: self.settle_units(settled))
         cond = self.timed("generate", self.conditions)
         while self.can_draw(frontier):
             self.timed("generate", lambda: self.draw(cond))
