@@ -55,15 +55,15 @@ def _cmd_synth(args: argparse.Namespace) -> int:
         raise FileNotFoundError(f"no such audio file: {speech}")
     seed_pose = import_motion(args.seed_pose) if args.seed_pose else None
     request = SynthesisRequest(args.style or "", args.transcript, args.gamma, args.seed, seed_pose, args.steps)
+    t0 = time.perf_counter()
+    audio = decode_audio(speech, max_seconds=args.max_seconds)  # first: a bad file is said at once
+    decoded = time.perf_counter() - t0
     # The drawing models load beside the recogniser's first chunk: a fresh process pays less than their 3-4 s.
     synthesizer = Synthesizer.load(threads=args.threads, asr=_asr(args), background=True)
     bar = TerminalProgress()
     try:
         # Made as the server makes takes: front to back, recognition overlapping the drawing (one core each).
-        t0 = time.perf_counter()
-        audio = decode_audio(speech, max_seconds=args.max_seconds)
-        result = synthesize_streamed(synthesizer, audio, request, lambda piece: None, bar,
-                                     {"decode": time.perf_counter() - t0})
+        result = synthesize_streamed(synthesizer, audio, request, lambda piece: None, bar, {"decode": decoded})
     finally:
         bar.close()
     write_bvh(args.output, result.motion)
