@@ -13,6 +13,10 @@ minimum gap between units, best candidates first. Which hand plays is chosen her
 retriever: mirror images are one type, and a one-hand unit is swapped for its mirrored twin
 where a deictic word names the other side ("on the left") or, otherwise, so that consecutive
 one-hand gestures alternate hands.
+
+A streamed take asks about the same windows again as its words arrive: a window's verdict can be
+kept in a per-take ``WindowCache`` (keyed by its words, their times and the feature frames it reads,
+so a verdict is reused only where nothing it read has changed).
 """
 
 from __future__ import annotations
@@ -62,7 +66,7 @@ class _Verdict:
 # A window (its words with their times, the feature frames it reads) -> its verdict. The int8 MiniLM is run on
 # one window at a time: it quantises by the range over its whole batch, so a batched window scores differently
 # (on the BEAT2 take 2 of 8 placements moved).
-WindowCache = dict[tuple[object, ...], "_Verdict | None"]
+WindowCache = dict[tuple[object, ...], _Verdict | None]
 
 
 def _feature_span(n_features: int, t0: float, t1: float) -> tuple[int, int]:
