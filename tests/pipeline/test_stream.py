@@ -167,24 +167,3 @@ def test_the_shortest_take_is_one_piece(synthesizer: Synthesizer) -> None:
     result, pieces = synthesizer_stream(synthesizer, blip, SynthesisRequest())
     assert result.motion.num_frames == 3 and [p.motion.num_frames for _, p in pieces] == [3]
     assert set(result.timings) >= {"transcribe", "retrieve", "generate", "blend", "first_piece", "stream"}
-
-
-def test_the_windows_of_heard_words_are_judged_ahead(synthesizer: Synthesizer, long_speech: DecodedAudio) -> None:
-    from gesticulate.pipeline.stream import FeatureTrack, RetrievalAhead
-    from gesticulate.pipeline.synthesize import frames_for
-    from gesticulate.retrieval.inference import WINDOW_WORDS
-
-    words = synthesizer.transcribe(long_speech, TEXT).words
-    track = FeatureTrack(long_speech.samples, frames_for(len(long_speech.samples), long_speech.sample_rate))
-    ahead = RetrievalAhead(synthesizer, track)
-    try:
-        ahead.heard(words[:8])  # as a stream hears them: a chunk, then the rest
-        ahead.heard(words[8:])
-        ahead.wait()
-        windows = sum(max(1, len(words) - n + 1) for n in WINDOW_WORDS)
-        assert len(ahead.judged) == windows, "each window once, those across the two chunks too"
-        synthesizer.retriever.candidates(words, track.raw, ahead.judged)
-        assert len(ahead.judged) == windows, "the drawing thread finds every verdict"
-    finally:
-        ahead.close()
-        track.close()

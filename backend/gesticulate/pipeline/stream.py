@@ -64,7 +64,7 @@ from gesticulate.pipeline.synthesize import (
     Synthesizer,
     frames_for,
 )
-from gesticulate.retrieval.inference import TAIL_S, WINDOW_WORDS, Placement, WindowCache
+from gesticulate.retrieval.inference import WINDOW_WORDS, Placement, WindowCache
 from gesticulate.skeleton import canonical_skeleton
 from gesticulate.text.frames import frame_text_features
 from gesticulate.transcript.recognizer import Transcription
@@ -204,9 +204,8 @@ class FeatureTrack:
     _futures: list[Future[tuple[NDArray, NDArray]]] = field(default_factory=list)
     _times: list[NDArray] = field(default_factory=list)
     _feats: list[NDArray] = field(default_factory=list)
-    raw: NDArray = field(default_factory=lambda: np.zeros((0, 0), np.float32))  # the ``ready`` exact frames
+    raw: NDArray = field(default_factory=lambda: np.zeros((0, 0), np.float32))
     ready: int = 0
-    _lock: threading.Lock = field(default_factory=threading.Lock)  # the drawing and the retrieval thread both wait
 
     def __post_init__(self) -> None:
         y = np.asarray(self.samples, np.float32).reshape(-1)
@@ -224,10 +223,6 @@ class FeatureTrack:
 
     def wait(self, frames: int) -> int:
         """Analyse until at least ``frames`` frames are exact (or all are); returns how many are."""
-        with self._lock:
-            return self._wait(frames)
-
-    def _wait(self, frames: int) -> int:
         while self.ready < min(frames, self.n_frames) and len(self._times) < len(self._futures):
             t, f = self._futures[len(self._times)].result()
             self._times.append(t)
@@ -246,44 +241,6 @@ class FeatureTrack:
         for fut in self._futures:
             fut.cancel()
         self._pool.shutdown(wait=True)
-
-
-@dataclass
-class RetrievalAhead:
-    """The retrieval windows of newly heard words judged in a thread of their own, as soon as the words are heard.
-
-    The drawing thread is then still busy with the words before them; when it settles their units it finds the
-    verdicts in the shared cache. Near the end of a take, where the last chunk's words wait for the drawing, that
-    is the retrieval's time off the drawing thread.
-    """
-
-    synth: Synthesizer
-    features: FeatureTrack
-    judged: WindowCache = field(default_factory=dict)
-    _words: list[Word] = field(default_factory=list)
-    _pool: ThreadPoolExecutor = field(
-        default_factory=lambda: ThreadPoolExecutor(max_workers=1, thread_name_prefix="stream-retrieve"))
-    _pending: list[Future[None]] = field(default_factory=list)
-
-    def heard(self, words: list[Word]) -> None:
-        """Judge every window that holds one of ``words`` (called by the recognising thread)."""
-        if not words:
-            return
-        first = max(0, len(self._words) - OPEN_WORDS)
-        self._words = sorted([*self._words, *words], key=lambda w: w.start)
-        self._pending.append(self._pool.submit(self._judge, self._words[first:]))
-
-    def _judge(self, words: list[Word]) -> None:
-        self.features.wait(int(np.ceil((words[-1].end + TAIL_S) * FPS)) + 1)
-        self.synth.retriever.candidates(words, self.features.raw, self.judged)
-
-    def wait(self) -> None:
-        """Until every window heard so far is judged (an error of the judging is raised here)."""
-        while self._pending:
-            self._pending.pop(0).result()
-
-    def close(self) -> None:
-        self._pool.shutdown(wait=True, cancel_futures=True)
 
 
 # --- the streamed run -------------------------------------------------------------------------------------------------
@@ -309,7 +266,7 @@ class _Stream:
     published: int = 0
     pieces: int = 0
     first_piece_s: float | None = None
-    ahead: RetrievalAhead | None = None  # judges the windows of new words beside the drawing
+    judged: WindowCache = field(default_factory=dict)  # retrieval windows already asked about
     spent: dict[str, float] = field(default_factory=dict)  # seconds per stage
     t0: float = field(default_factory=time.perf_counter)
 
@@ -371,10 +328,8 @@ class _Stream:
         if not self.words:
             return
         first = self._first_open_word()
-        if self.ahead is not None:
-            self.ahead.wait()
-        found = self.synth.retriever.retrieve_features(self.words[first:], self.features.raw,
-                                                       self.ahead.judged if self.ahead is not None else None)
+        feats = self.features.raw[: self.features.ready]
+        found = self.synth.retriever.retrieve_features(self.words[first:], feats, self.judged)
         placements = [replace(p, word=p.word + first) for p in found]
         taken = [c.placement for c in self.clips]
         gap = self.synth.retriever.min_gap  # the retriever's own spacing between units
@@ -567,7 +522,6 @@ def synthesize_streamed(
     timings = dict(timings or {})
     n_frames = frames_for(len(audio.samples), audio.sample_rate)
     track = FeatureTrack(audio.samples, n_frames)
-    ahead = RetrievalAhead(synth, track)
     _report(progress, "transcribe", 0.0)
     heard: queue.Queue[Heard | BaseException | None] = queue.Queue()
     first_heard: Transcription | None = None  # what the take records of its recognition
@@ -581,7 +535,6 @@ def synthesize_streamed(
                 if stop.is_set():
                     return
                 heard_s.append(time.perf_counter() - clock)
-                ahead.heard(h.words)  # before the drawing thread can ask for them
                 heard.put(h)
                 clock = time.perf_counter()
             heard.put(None)
@@ -592,7 +545,7 @@ def synthesize_streamed(
     listener = threading.Thread(target=listen, name="stream-hear", daemon=True)
     listener.start()
     try:
-        run = _Stream(synth, req, n_frames, track, publish, progress, ahead=ahead)
+        run = _Stream(synth, req, n_frames, track, publish, progress)
         while (item := heard.get()) is not None:
             if isinstance(item, BaseException):
                 raise item
@@ -606,9 +559,8 @@ def synthesize_streamed(
         run.advance(final=True)
     finally:
         stop.set()
-        listener.join(timeout=60.0)
-        ahead.close()
         track.close()
+        listener.join(timeout=60.0)
     steps = req.steps or synth.generator.cfg.sample_steps
     choice = run.choice or StyleChoice(None, "")
     meta = {
