@@ -44,9 +44,10 @@ def draw_filmstrip(
 
     times = start_s + np.arange(panels) * seconds / panels
     n_rows = len(rows) + (loudness is not None)
-    fig = plt.figure(figsize=(panels * 1.1, 2.6 * len(rows) + (1.0 if loudness is not None else 0.0)), dpi=90)
+    # A panel is 110 cm wide and 125 cm tall at equal aspect: rows of 1.5 in hold it without blank bands.
+    fig = plt.figure(figsize=(panels * 1.1, 1.5 * len(rows) + (0.8 if loudness is not None else 0.0)), dpi=90)
     grid = fig.add_gridspec(n_rows, panels, hspace=0.15, wspace=0.0,
-                            height_ratios=[1.0] * len(rows) + ([0.35] if loudness is not None else []))
+                            height_ratios=[1.0] * len(rows) + ([0.45] if loudness is not None else []))
     for r, (title, motion) in enumerate(rows):
         pos = motion.positions()
         bones = _bones(motion)
@@ -54,6 +55,8 @@ def draw_filmstrip(
         centre = pos[frames, 0, 0].mean()
         for k, f in enumerate(frames):
             ax = fig.add_subplot(grid[r, k])
+            if k == 0:  # the row's name beside its first panel (lines of it: the caller's newlines)
+                ax.text(-0.08, 0.5, title, transform=ax.transAxes, fontsize=8, rotation=90, va="center", ha="right")
             for p, j, colour in bones:
                 # Front view: the character's right (-x) is on the viewer's left, so x is mirrored.
                 ax.plot([-pos[f, p, 0], -pos[f, j, 0]], [pos[f, p, 1], pos[f, j, 1]], color=colour,
@@ -64,7 +67,6 @@ def draw_filmstrip(
             ax.axis("off")
             if r == 0:
                 ax.set_title(f"{times[k]:.1f} s", fontsize=7)
-        fig.text(0.005, 1.0 - (r + 0.5) / n_rows, title, fontsize=9, rotation=90, va="center")
     if loudness is not None:
         values, rate = loudness
         ax = fig.add_subplot(grid[-1, :])

@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from gesticulate.constants import FPS
 from gesticulate.diffusion.representation import Normalizer
 from gesticulate.diffusion.sampler import Conditions, Generator
-from gesticulate.paths import BUILD_DIR, beat2_take
+from gesticulate.paths import BUILD_DIR, REPO_ROOT, beat2_take
 from gesticulate.style.prompts import canonical_style
 from gesticulate.training.data import Clip, load_bandai_clips, load_beat2_folder, split_clip
 
@@ -673,10 +673,13 @@ def run_evaluation(data_root: Path, model_dir: Path | None = None, steps: int | 
         raise FileNotFoundError(f"no BEAT2 take with speech under {data_root / 'beat2'}")
     speech = held_out_speech(data_root, takes[0], enc)
     steps = steps or gen.cfg.sample_steps
-    report: dict = {"model": str(model_dir or DEFAULT_DIR), "steps": steps, "held_out_frames": speech.frames, "seeds": seeds,
+    folder = (model_dir or DEFAULT_DIR).resolve()
+    # The report names the model folder relative to the repository: metrics.json says nothing of this machine.
+    shown = folder.relative_to(REPO_ROOT) if folder.is_relative_to(REPO_ROOT) else folder
+    report: dict = {"model": str(shown), "steps": steps, "held_out_frames": speech.frames, "seeds": seeds,
                     "speech_seeds": speech_seeds}
     if filmstrip is not None:
-        write_filmstrip([(f"model, sample 0 ({steps} steps)", gen)], speech, filmstrip, steps)
+        write_filmstrip([(f"model, sample 0\n{steps} DDIM steps", gen)], speech, filmstrip, steps)
         report["filmstrip"] = str(filmstrip)
     if not (eval_dir / "eval_nets.pt").is_file():
         report["eval_nets"] = build_eval_nets(data_root, gen.normalizer, eval_dir)
@@ -701,7 +704,7 @@ def write_filmstrip(models: list[tuple[str, Generator]], speech: HeldOutSpeech, 
     from gesticulate.evaluation.filmstrip import draw_filmstrip
     from gesticulate.skeleton import canonical_skeleton
 
-    rows = [("capture (held out)", features_to_motion(speech.motion, canonical_skeleton(), FPS))]
+    rows = [("capture\n(held out)", features_to_motion(speech.motion, canonical_skeleton(), FPS))]
     for label, gen in models:
         feats = gen.sample_features(Conditions(speech.audio, speech.text, None, 0.0), speech.frames, None,
                                     steps or gen.cfg.sample_steps, np.random.default_rng(seed))
