@@ -48,7 +48,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     from gesticulate.importers.detect import import_motion
     from gesticulate.pipeline import SynthesisRequest, Synthesizer
     from gesticulate.pipeline.progress import TerminalProgress
-    from gesticulate.pipeline.stream import synthesize_streamed
+    from gesticulate.pipeline.stream import drawing_threads, synthesize_streamed
 
     speech = Path(args.speech)
     if not speech.is_file():
@@ -59,7 +59,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     audio = decode_audio(speech, max_seconds=args.max_seconds)  # first: a bad file is said at once
     decoded = time.perf_counter() - t0
     # The drawing models load beside the recogniser's first chunk: a fresh process pays less than their 3-4 s.
-    synthesizer = Synthesizer.load(threads=args.threads, asr=_asr(args), background=True)
+    synthesizer = Synthesizer.load(threads=drawing_threads(args.threads), asr=_asr(args), background=True)
     bar = TerminalProgress()
     try:
         # Made as the server makes takes: front to back, recognition overlapping the drawing (one core each).
@@ -266,7 +266,8 @@ def _add_synth(sub: Subparsers) -> None:
     synth.add_argument("--seed", type=int, default=0, help="random seed: the same seed gives the same motion")
     synth.add_argument("--seed-pose", help="BVH whose last frames the motion starts from (default: a neutral stance)")
     synth.add_argument("--steps", type=int, help="DDIM steps (default: the model's)")
-    synth.add_argument("--threads", type=int, default=2, help="CPU threads (pocketsphinx: recogniser processes)")
+    synth.add_argument("--threads", type=int, default=2,
+                       help="CPU cores to use: Whisper takes one, the drawing the rest (pocketsphinx: its processes)")
     _add_asr_flags(synth)
     synth.add_argument("--max-seconds", type=float, default=None, help="refuse longer audio")
     synth.set_defaults(func=_cmd_synth)

@@ -44,10 +44,13 @@ def run_case(speech: Path, transcript: str | None, threads: int, streamed: bool 
     """One synthesis, timed; runs in the calling process. ``streamed``: as the server makes takes (pipeline.stream)."""
     from gesticulate.audio.decode import decode_audio
     from gesticulate.pipeline import SynthesisRequest, Synthesizer
-    from gesticulate.pipeline.stream import synthesize_streamed
+    from gesticulate.pipeline.stream import drawing_threads, synthesize_streamed
+    from gesticulate.transcript.engines import AsrConfig
 
     t0 = time.perf_counter()
-    synthesizer = Synthesizer.load(threads=threads)
+    # As the command line loads them: a streamed take leaves Whisper a core of its own.
+    synthesizer = Synthesizer.load(threads=drawing_threads(threads) if streamed else threads,
+                                   asr=AsrConfig.from_env(threads=threads))
     load_s = time.perf_counter() - t0
     data = speech.read_bytes()
     request = SynthesisRequest(style="", transcript=transcript, seed=0)

@@ -85,6 +85,12 @@ LEAD_SLACK = 1.5  # no pause before LEAD_S * LEAD_SLACK: the first chunk is cut 
 RAMP = 2.0
 JOIN_S = 30.0
 MIN_CHUNK_S = 2.0  # no chunk shorter than this, unless the speech is
+
+
+def drawing_threads(cpus: int) -> int:
+    """onnxruntime threads for the drawing of a streamed take on ``cpus`` cores: Whisper has one of them the whole
+    time (a second drawing thread only fights it: the 64 s BEAT2 take streamed in 9.8 s on 2 threads, 7.8 s on 1)."""
+    return max(1, cpus - 1)
 # Pieces go out at once while less than this much motion is published ahead of where the page
 # plays (counted from the first piece); further ahead, seams are joined once per recognised chunk,
 # in bigger batches.
@@ -603,4 +609,4 @@ def _report(progress: Progress | None, stage: str, fraction: float) -> None:
         progress(stage, float(np.clip(fraction, 0.0, 1.0)))
 
 
-__all__ = ["Heard", "Piece", "hear", "recognize_chunk", "stream_chunks", "synthesize_streamed"]
+__all__ = ["Heard", "Piece", "drawing_threads", "hear", "recognize_chunk", "stream_chunks", "synthesize_streamed"]
