@@ -4,9 +4,7 @@ Usage:
   python benchmarks/bench_asr.py [--only beat2 espeak] [--voices V ...] [--sentences N] [--asr-model DIR] [--json out.json]
 
 Part "beat2": the BEAT2 take (64 s of conversational English) against its TextGrid (199 words):
-  whisper            Whisper base (int8, Silero VAD) greedy, with beams of 3 and 5 (the default marked), and the
-                     default with every 30 s window encoded whole, as Whisper does (the run time encodes a window's
-                     speech and 3 s, at least 20 s)
+  whisper            Whisper base (int8, Silero VAD) greedy, with beams of 3 and 5 (the default marked)
   whisper + align    Whisper's words, timed by forced alignment (pocketsphinx) instead of Whisper
   pocketsphinx       the old recogniser (VAD chunks, its default worker processes)
   align, true text   forced alignment of the TextGrid's own text: the transcript-given path
@@ -25,7 +23,6 @@ average before and after each part is printed: the machine may be shared.
 from __future__ import annotations
 
 import argparse
-import functools
 import json
 import os
 import platform
@@ -33,7 +30,7 @@ import resource
 import subprocess
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -54,10 +51,6 @@ VOICES = ("en-gb-scotland+m2", "en-us+m2")
 BEAMS = (1, 3, 5)  # greedy and two beams, from the one loaded model
 DEFAULT_MARK = " (default)"
 PER_TAKE, PAUSE_S, SPEED = 10, 0.6, 160
-# The default decoding with the encoder reading every 30 s window whole, as Whisper does (a second loaded model):
-# the baseline of `WhisperConfig.encoder_min_s`.
-WHISPER_WINDOW_S = 30.0
-WHOLE_WINDOW_NAME = "default decoding, whole 30 s windows encoded (Whisper's own)"
 
 
 @dataclass
@@ -108,8 +101,8 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def beat2(whisper: WhisperRecognizer, data_root: Path, whole: Callable[[], WhisperRecognizer]) -> tuple[list[Row], float]:
-    """The rows, and the peak RSS (MB) with Whisper loaded and run, before the second model and pocketsphinx."""
+def beat2(whisper: WhisperRecognizer, data_root: Path) -> tuple[list[Row], float]:
+    """The rows, and the peak RSS (MB) with Whisper loaded and run, before any pocketsphinx row."""
     audio = decode_audio(beat2_take(data_root, ".wav"))
     reference = read_textgrid(beat2_take(data_root, ".TextGrid"))
     x, rate, dur = audio.samples, audio.sample_rate, audio.duration
@@ -120,8 +113,6 @@ def beat2(whisper: WhisperRecognizer, data_root: Path, whole: Callable[[], Whisp
         rows.append(scored("beat2", name, reference, words, wall, cpu, dur))
         heard = words if recognizer.config == whisper.config else heard
     peak = peak_rss_mb()
-    words, wall, cpu = timed(lambda: whole().recognize(x, rate))
-    rows.append(scored("beat2", WHOLE_WINDOW_NAME, reference, words, wall, cpu, dur))
     text = " ".join(w.text for w in heard)
     words, wall2, cpu2 = timed(lambda: align(x, rate, text))
     default = next(r for r in rows if r.system.endswith(DEFAULT_MARK))
@@ -164,14 +155,13 @@ def espeak_takes(sentences: list[str], voice: str) -> list[tuple[np.ndarray, lis
     return takes
 
 
-def espeak(whisper: WhisperRecognizer, sentences: list[str], voice: str, whole: Callable[[], WhisperRecognizer]) -> list[Row]:
+def espeak(whisper: WhisperRecognizer, sentences: list[str], voice: str) -> list[Row]:
     takes = espeak_takes(sentences, voice)
     audio_s = sum(len(x) for x, _ in takes) / DEFAULT_SAMPLE_RATE
     reference = [w for _, ref in takes for w in ref]
     systems: list[tuple[str, Callable[[np.ndarray], list[Word]]]] = [
         (name, lambda x, r=recognizer: r.recognize(x, DEFAULT_SAMPLE_RATE)) for name, recognizer in whisper_systems(whisper)
     ]
-    systems.append((WHOLE_WINDOW_NAME, lambda x: whole().recognize(x, DEFAULT_SAMPLE_RATE)))
     systems.append(("pocketsphinx", lambda x: PocketsphinxRecognizer().recognize(x, DEFAULT_SAMPLE_RATE)))
     rows = []
     for name, run in systems:
@@ -217,11 +207,10 @@ def main() -> None:
 
     whisper = WhisperRecognizer(WhisperConfig(model_dir=args.asr_model, threads=args.threads))
     load_s = time.perf_counter() - t0
-    whole = functools.cache(lambda: WhisperRecognizer(replace(whisper.config, encoder_min_s=WHISPER_WINDOW_S)))
     report: dict[str, Any] = {"whisper_load_s": round(load_s, 2), "rows": []}
     rows: list[Row] = []
     if "beat2" in args.only:
-        beat2_rows, peak = beat2(whisper, args.data_root, whole)
+        beat2_rows, peak = beat2(whisper, args.data_root)
         rows += beat2_rows
         report["peak_rss_mb_after_whisper"] = round(peak, 1)
         print(f"beat2 done; load average {os.getloadavg()[0]:.1f}")
@@ -229,7 +218,7 @@ def main() -> None:
         sentences = [s for s in SENTENCES.read_text().splitlines() if s.strip() and not s.startswith("#")]
         sentences = sentences[: args.sentences] if args.sentences else sentences
         for voice in args.voices:
-            rows += espeak(whisper, sentences, voice, whole)
+            rows += espeak(whisper, sentences, voice)
             print(f"espeak {voice} ({len(sentences)} sentences) done; load average {os.getloadavg()[0]:.1f}")
     print(f"\nWhisper base loaded in {load_s:.2f} s (import included); peak RSS "
           f"{report.get('peak_rss_mb_after_whisper', float('nan')):.0f} MB after the BEAT2 Whisper rows (greedy, beam)\n")

@@ -11,7 +11,7 @@ from gesticulate.audio.decode import decode_audio
 from gesticulate.transcript.asr_model import AsrModelError
 from gesticulate.transcript.evaluate import score_words
 from gesticulate.transcript.textgrid import read_textgrid
-from gesticulate.transcript.whisper import WhisperConfig, WhisperRecognizer, _Encoder, split_word, tidy
+from gesticulate.transcript.whisper import WhisperConfig, WhisperRecognizer, _EncoderReuse, split_word, tidy
 from gesticulate.transcript.words import Word
 from tests.transcript.speech import RATE, Speech, babble, band, inside, organ, say_in
 
@@ -97,26 +97,13 @@ def test_the_language_detection_reuses_the_first_window(whisper: WhisperRecogniz
 
 def test_encoder_reuse_matches_by_content() -> None:
     calls: list[int] = []
-    reuse = _Encoder(lambda f: calls.append(1) or float(f.sum()), min_frames=2, margin_frames=0)
+    reuse = _EncoderReuse(lambda f: calls.append(1) or float(f.sum()))
     a = np.ones((2, 3), np.float32)
     assert reuse.prime(a) == 6.0 and len(calls) == 1
     assert reuse(a.copy()) == 6.0 and len(calls) == 1  # handed back
     assert reuse(a.copy()) == 6.0 and len(calls) == 2  # once only
     reuse.prime(a)
     assert reuse(a * 2) == 12.0 and len(calls) == 4
-
-
-def test_the_encoder_reads_the_speech_and_a_margin_not_the_padding() -> None:
-    seen: list[int] = []
-    encoder = _Encoder(lambda f: seen.append(f.shape[-1]), min_frames=2000, margin_frames=300)
-    window = np.zeros((80, 3000), np.float32)
-    window[:, :600] = -0.5  # 6 s of speech, then faster-whisper's zero padding to 30 s
-    encoder(window)
-    window[:, :2500] = -0.5  # 25 s
-    encoder(window)
-    window[:, :] = -0.5  # a full window
-    encoder(window)
-    assert seen == [2000, 2800, 3000]
 
 
 def test_words_are_split_and_tidied() -> None:

@@ -3,12 +3,8 @@
 - Silero VAD (an ONNX file inside faster-whisper's wheel) runs first and only the speech it
   finds is decoded: audio with none (silence, noise, tones) gives no words without Whisper
   running at all, where Whisper alone invents "you" or "Thank you.".
-- The encoder reads a window's speech and 3 s after it, at least 20 s (`encoder_min_s`), not the
-  30 s of zeros-padded window Whisper was trained on: its cost grows faster than its length (0.79 s
-  for 30 s, 0.31 s for 20 s, one thread), and a stream's short chunks (the first is ~6 s) paid the
-  full pass. Shorter than 20 s lost words (espeak-ng's Scottish voice: WER 0.113 against 0.094).
 - The language is detected on the first 30 s window of speech, from the encoder pass that the
-  transcription needs anyway (`_Encoder` hands it over).
+  transcription needs anyway (`_EncoderReuse` hands it over: the encoder is a fifth of the time).
   English unless another language is at least `min_language_probability` likely.
 - A beam of 3 by default (`beam_size`; 1 is greedy), one temperature fallback; a window
   whose result still fails the compression-ratio (repetition loops, as on babble) or mean
@@ -63,26 +59,21 @@ class WhisperConfig:
     vad_min_silence_ms: int = 2000  # shorter pauses stay inside a speech chunk (Whisper wants context)
     vad_pad_ms: int = 400
     prompt_words: int = 40  # known words given as the prompt of a streamed chunk
-    encoder_min_s: float = 20.0  # the encoder reads at least this much of a window (30: all of it, as Whisper)
-    encoder_margin_s: float = 3.0  # and this much after the window's speech
 
 
-class _Encoder:
-    """Stands in for the model's `encode`: it reads only the window's speech, the margin after it and at least the
-    minimum (faster-whisper pads a window's features with zeros to 30 s); and the output for features it was primed
-    with (language detection) is handed back.
+class _EncoderReuse:
+    """Stands in for the model's `encode`: the output for features it was primed with is handed back.
 
-    Compared by content, so a hit is always right, and a concurrent take that primes in between only costs a
-    recomputation.
+    Compared by content, so a hit is always right, and a concurrent take that primes in between
+    only costs a recomputation.
     """
 
-    def __init__(self, encode: Callable[[np.ndarray], Any], min_frames: int, margin_frames: int) -> None:
+    def __init__(self, encode: Callable[[np.ndarray], Any]) -> None:
         self._encode = encode
-        self._min, self._margin = min_frames, margin_frames
         self._primed: tuple[np.ndarray, Any] | None = None
 
     def prime(self, features: np.ndarray) -> Any:
-        output = self._encode(self.trimmed(features))
+        output = self._encode(features)
         self._primed = (features, output)
         return output
 
@@ -91,15 +82,7 @@ class _Encoder:
         if primed is not None and primed[0].shape == features.shape and np.array_equal(primed[0], features):
             self._primed = None
             return primed[1]
-        return self._encode(self.trimmed(features))
-
-    def trimmed(self, features: np.ndarray) -> np.ndarray:
-        """The features up to the margin after the last column that is not padding, at least the minimum."""
-        columns = np.flatnonzero(np.any(features.reshape(-1, features.shape[-1]) != 0.0, axis=0))
-        used = int(columns[-1]) + 1 if len(columns) else 0
-        keep = min(features.shape[-1], max(self._min, used + self._margin))
-        keep += keep % 2  # the encoder's convolution halves the frames
-        return np.ascontiguousarray(features[..., : min(keep, features.shape[-1])])
+        return self._encode(features)
 
 
 class WhisperRecognizer(Recognizer):
@@ -118,8 +101,7 @@ class WhisperRecognizer(Recognizer):
                                        cpu_threads=config.threads, local_files_only=True)
         except (RuntimeError, ValueError, OSError) as err:  # CTranslate2's message for a damaged or foreign model.bin
             raise AsrModelError(f"cannot load the Whisper model in {folder} ({err}): {FALLBACK_HINT}") from err
-        frames = round(100 * config.encoder_min_s), round(100 * config.encoder_margin_s)  # 10 ms mel frames
-        self._reuse = _Encoder(self._model.encode, *frames)
+        self._reuse = _EncoderReuse(self._model.encode)
         self._model.encode = self._reuse  # faster-whisper calls self.encode for every window
         self.config = config
         self.model_dir = folder
@@ -127,7 +109,7 @@ class WhisperRecognizer(Recognizer):
     def configured(self, **changes: Any) -> WhisperRecognizer:
         """The same loaded model with other decoding settings (a beam, a fixed language): nothing is reloaded."""
         config = replace(self.config, **changes)
-        loaded = ("model_dir", "threads", "compute_type", "encoder_min_s", "encoder_margin_s")
+        loaded = ("model_dir", "threads", "compute_type")
         if any(getattr(config, k) != getattr(self.config, k) for k in loaded):
             raise ValueError(f"{', '.join(loaded)} are fixed when the model loads: make another WhisperRecognizer")
         other = copy.copy(self)
