@@ -86,11 +86,6 @@ RAMP = 2.0
 JOIN_S = 30.0
 MIN_CHUNK_S = 2.0  # no chunk shorter than this, unless the speech is
 
-
-def drawing_threads(cpus: int) -> int:
-    """onnxruntime threads for the drawing of a streamed take on ``cpus`` cores: Whisper has one of them the whole
-    time (a second drawing thread only fights it: the 64 s BEAT2 take streamed in 9.8 s on 2 threads, 7.8 s on 1)."""
-    return max(1, cpus - 1)
 # Pieces go out at once while less than this much motion is published ahead of where the page
 # plays (counted from the first piece); further ahead, seams are joined once per recognised chunk,
 # in bigger batches.
@@ -102,6 +97,12 @@ SETTLE_MARGIN = 30  # frames of final motion each side of a frame before its pau
 # The look-back of a retrieval window: a window of up to max(WINDOW_WORDS) words may place its unit on
 # any of its words, so the last words heard may still get a unit once the next words are known.
 OPEN_WORDS = max(WINDOW_WORDS) - 1
+
+
+def drawing_threads(cpus: int) -> int:
+    """onnxruntime threads for the drawing of a streamed take on ``cpus`` cores: Whisper has one of them the whole
+    time, and a second drawing thread only fights it (idle, the 64 s BEAT2 take streamed 31 % slower on 2)."""
+    return max(1, cpus - 1)
 
 
 @dataclass(frozen=True)
