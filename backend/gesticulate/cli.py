@@ -85,7 +85,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from gesticulate.pipeline.bench import format_bench, run_bench
 
     report = run_bench(Path(args.speech) if args.speech else None, long_minutes=args.long_minutes, threads=args.threads,
-                       asr=_asr(args))
+                       asr=_asr(args), repeats=args.repeats)
     print(format_bench(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
@@ -278,6 +278,8 @@ def _add_bench(sub: Subparsers) -> None:
     bench.add_argument("speech", nargs="?", help="speech file (default: the BEAT2 take in the data folder)")
     bench.add_argument("--long-minutes", type=float, default=10.0, help="also a input this long, made by repetition (0: skip)")
     bench.add_argument("--threads", type=int, default=2)
+    bench.add_argument("--repeats", type=int, default=1,
+                       help="run the recognised, streamed and cold cases this many times, alternating; report medians")
     _add_asr_flags(bench)
     bench.add_argument("--json", help="also write the figures to this JSON file")
     bench.set_defaults(func=_cmd_bench)

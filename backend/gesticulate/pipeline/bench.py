@@ -105,8 +105,15 @@ def _in_subprocess(speech: Path, transcript: str | None, threads: int, env: dict
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
+def median_run(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """The run of the median total time (the lower one of an even count), with every run's total beside it."""
+    ranked = sorted(runs, key=lambda r: r["total_s"])
+    return {**ranked[(len(ranked) - 1) // 2], "runs_s": [r["total_s"] for r in runs]}
+
+
 def run_bench(speech: Path | None = None, long_minutes: float = 10.0, threads: int = 2,
-              asr: AsrConfig | None = None) -> dict[str, Any]:
+              asr: AsrConfig | None = None, repeats: int = 1) -> dict[str, Any]:
+    """Each case once, or the recognised, streamed and cold cases ``repeats`` times (their medians reported)."""
     from gesticulate.audio.decode import decode_audio
     from gesticulate.transcript.textgrid import read_textgrid
 
@@ -119,11 +126,18 @@ def run_bench(speech: Path | None = None, long_minutes: float = 10.0, threads: i
     env = _asr_env(asr)
     report: dict[str, Any] = {"speech": str(speech), "threads": threads, "cpus": _cpus(),
                               "asr": env.get("GESTICULATE_ASR", "whisper")}
-    report["recognised"] = _in_subprocess(speech, None, threads, env)
-    report["streamed"] = _in_subprocess(speech, None, threads, env, streamed=True)
-    cold = cold_cli(speech, threads, env)
+    # The rounds alternate the cases, so a slower spell of a shared host falls on all of them alike.
+    batch, streamed, cold = [], [], []
+    for _ in range(max(1, repeats)):
+        batch.append(_in_subprocess(speech, None, threads, env))
+        streamed.append(_in_subprocess(speech, None, threads, env, streamed=True))
+        cold.append(cold_cli(speech, threads, env))
+    report["repeats"] = max(1, repeats)
+    report["recognised"], report["streamed"] = median_run(batch), median_run(streamed)
     # `gesticulate synth` makes its take streamed: its warm time is the streamed case's.
-    report["cold_cli"] = {"total_s": round(cold, 2), "vs_warm": round(cold / report["streamed"]["total_s"], 2)}
+    cold_s = float(np.median(cold))
+    report["cold_cli"] = {"total_s": round(cold_s, 2), "runs_s": [round(c, 2) for c in cold],
+                          "vs_warm": round(cold_s / float(np.median([r["total_s"] for r in streamed])), 2)}
     if transcript:
         report["transcript_given"] = _in_subprocess(speech, transcript, threads, env)
     if long_minutes > 0:
@@ -163,11 +177,15 @@ def format_bench(report: dict[str, Any]) -> str:
                      f"{r['words']} words, {r['placements']} gestures")
         if case == "streamed":
             lines[-1] += f"; first piece after {r['stages_s'].get('first_piece', float('nan')):.2f} s"
+        if len(r.get("runs_s", [])) > 1:
+            lines[-1] += f"\n{'':>18}median of {len(r['runs_s'])} runs: " + ", ".join(f"{t:.2f}" for t in r["runs_s"])
         lines.append(f"{'':>18}stages (s): {stages}")
         if case == "streamed" and "cold_cli" in report:
             cold = report["cold_cli"]
             lines.append(f"{'cold CLI':>16}: `gesticulate synth` in a fresh process {cold['total_s']:6.2f} s "
                          f"= {cold['vs_warm']:.2f} x the warm time")
+            if len(cold.get("runs_s", [])) > 1:
+                lines[-1] += " (medians; runs " + ", ".join(f"{t:.2f}" for t in cold["runs_s"]) + ")"
     return "\n".join(lines)
 
 

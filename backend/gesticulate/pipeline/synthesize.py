@@ -109,7 +109,6 @@ class SynthesisResult:
         return format_bvh(self.motion)
 
 
-@dataclass
 @dataclass(frozen=True)
 class GestureModels:
     """What draws the motion: the generator, the retriever and its library, the text encoder."""
