@@ -64,14 +64,16 @@ def test_malformed_types_file_says_where(tmp_path):
 
 def test_problems_name_each_broken_rule(tmp_path):
     few = [f"Big thing number {i}." for i in range(5)]
-    d = _write(tmp_path, "BIG | arms wide | big\nSMALL | hands close | small\n", {"BIG": few, "TINY": ["x"]},
-               ["A sentence.", "Big thing number 1."])
+    d = _write(tmp_path, "BIG | arms wide | big\nSMALL | hands close | small\n", {"BIG": [*few, few[0]], "TINY": ["x"]},
+               ["A sentence.", "Big thing number 1.", "A sentence."])
     found = "\n".join(problems(load_texts(d), d))
     assert "TINY.txt names no type" in found
     assert "SMALL: no sentences/SMALL.txt" in found
     assert f"BIG: 5 distinct sentences, at least {MIN_SENTENCES}" in found
     assert "BIG: 0% of sentences avoid every keyword" in found
     assert "neutral.txt: 2 distinct" in found and "neutral.txt: also a BIG sentence" in found
+    assert "BIG: sentence repeated in sentences/BIG.txt: 'Big thing number 0.'" in found
+    assert "neutral.txt: sentence repeated: 'A sentence.'" in found
 
 
 def test_sentences_for_rotates_over_the_pool():

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -185,6 +186,8 @@ def problems(texts: LibraryTexts, data_dir: Path = DATA_DIR) -> list[str]:
             out.append(f"{name}: no sentences/{name}.txt")
             continue
         distinct = set(t.sentences)
+        # A repeat counts once in training and twice in the held-out split's arithmetic: say it.
+        out += [f"{name}: sentence repeated in sentences/{name}.txt: {s!r}" for s, n in Counter(t.sentences).items() if n > 1]
         if len(distinct) < MIN_SENTENCES:
             out.append(f"{name}: {len(distinct)} distinct sentences, at least {MIN_SENTENCES} wanted")
         share = sum(t.is_paraphrase(s) for s in distinct) / max(1, len(distinct))
@@ -195,6 +198,7 @@ def problems(texts: LibraryTexts, data_dir: Path = DATA_DIR) -> list[str]:
             if key in seen and seen[key] != name:
                 out.append(f"{name}: sentence also under {seen[key]}: {s!r}")
             seen.setdefault(key, name)
+    out += [f"neutral.txt: sentence repeated: {s!r}" for s, n in Counter(texts.neutral).items() if n > 1]
     if len(set(texts.neutral)) < MIN_NEUTRAL:
         out.append(f"neutral.txt: {len(set(texts.neutral))} distinct sentences, at least {MIN_NEUTRAL} wanted")
     out += [f"neutral.txt: also a {seen[s.lower()]} sentence: {s!r}" for s in texts.neutral if s.lower() in seen]
