@@ -8,7 +8,7 @@ gesture means). Baselines in the same run: random, keyword matching, MiniLM sent
 type centroids, and the previous model (its types mapped by ``types.txt``).
 
 Gesture / no gesture: a query is placed when its best unit beats the no-gesture point by the
-margin; the margin is chosen for the best F1 on half the held-out sentences (by hash) and
+margin; the margin is chosen for the best balanced accuracy on half the held-out sentences (by hash) and
 precision / recall are reported on the other half, with neutral sentences as the negatives.
 Wrong-type placements are counted separately.
 
@@ -185,7 +185,13 @@ def type_top1(unit_scores: NDArray, labels: list[int], unit_type: NDArray, rng: 
 def gesture_decision(margin_scores: NDArray, best_type: NDArray, labels: list[int], n_types: int,
                      fit: NDArray) -> dict[str, object]:
     """Gesture / no gesture from ``margin_scores`` (best unit less the no-gesture score): the margin with the
-    best F1 on the ``fit`` queries, precision, recall and wrong-type share on the others."""
+    best balanced accuracy (the mean of the gesture and the neutral sentences' hit rates) on the ``fit`` queries,
+    precision, recall and wrong-type share on the others.
+
+    Why not the best F1: 92 % of the held-out sentences deserve a gesture, so F1 rewards placing nearly
+    everything (its margin, -0.21, put a gesture on about a third of the neutral sentences); balanced
+    accuracy weighs the two kinds of sentence alike, whatever their counts (margin 0.48: about 1 in 20).
+    """
     lab = np.array(labels)
     pos = lab < n_types
 
@@ -197,16 +203,18 @@ def gesture_decision(margin_scores: NDArray, best_type: NDArray, labels: list[in
         wrong = (placed & pos & (best_type != lab)).sum() / max(placed.sum(), 1)
         return float(p), float(r), float(wrong)
 
+    neg = ~pos
     best, margin = -1.0, 0.0
     for m in np.unique(margin_scores[fit]):
-        p, r, _ = pr(float(m), fit)
-        f1 = 2 * p * r / max(p + r, 1e-9)
-        if f1 > best:
-            best, margin = f1, float(m)
+        placed = margin_scores >= m
+        hit = (placed & pos & fit).sum() / max((pos & fit).sum(), 1)
+        refused = (~placed & neg & fit).sum() / max((neg & fit).sum(), 1)
+        if (balanced := (hit + refused) / 2) > best:
+            best, margin = float(balanced), float(m)
     p, r, wrong = pr(margin, ~fit)
     return {"margin": margin, "precision": p, "recall": r, "wrong_type_share": wrong,
-            "criterion": "best F1 (gesture sentences against neutral ones) on held-out sentences of even hash; "
-                         "precision / recall on the odd ones"}
+            "criterion": "best balanced accuracy (gesture sentences against neutral ones, weighed alike) on held-out "
+                         "sentences of even hash; precision / recall on the odd ones"}
 
 
 def fit_half(data: RetrievalData, items: list[int]) -> NDArray[np.bool_]:
