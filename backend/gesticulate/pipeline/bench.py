@@ -135,9 +135,9 @@ def run_bench(speech: Path | None = None, long_minutes: float = 10.0, threads: i
     report["repeats"] = max(1, repeats)
     report["recognised"], report["streamed"] = median_run(batch), median_run(streamed)
     # `gesticulate synth` makes its take streamed: its warm time is the streamed case's.
-    cold_s = float(np.median(cold))
+    cold_s = sorted(cold)[(len(cold) - 1) // 2]  # the same median as median_run's
     report["cold_cli"] = {"total_s": round(cold_s, 2), "runs_s": [round(c, 2) for c in cold],
-                          "vs_warm": round(cold_s / float(np.median([r["total_s"] for r in streamed])), 2)}
+                          "vs_warm": round(cold_s / report["streamed"]["total_s"], 2)}
     if transcript:
         report["transcript_given"] = _in_subprocess(speech, transcript, threads, env)
     if long_minutes > 0:

@@ -189,8 +189,8 @@ def gesture_decision(margin_scores: NDArray, best_type: NDArray, labels: list[in
     precision, recall and wrong-type share on the others.
 
     Why not the best F1: 92 % of the held-out sentences deserve a gesture, so F1 rewards placing nearly
-    everything (its margin, -0.21, put a gesture on about a third of the neutral sentences); balanced
-    accuracy weighs the two kinds of sentence alike, whatever their counts (margin 0.48: about 1 in 20).
+    everything (for the grown-texts model of models/retrieval/README.md its margin put a gesture on about a
+    third of the neutral sentences); balanced accuracy weighs the two kinds alike, whatever their counts.
     """
     lab = np.array(labels)
     pos = lab < n_types
