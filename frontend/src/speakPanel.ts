@@ -187,6 +187,7 @@ export class SpeakPanel {
     const job = {};
     this.job = job;
     this.showProgress({ status: "queued", stage: null, fraction: 0, stageFraction: null });
+    this.viewer.waitForTake(true); // until its first motion arrives (TakeStream)
     try {
       const take = await createTake({ ...req, style: req.style ?? this.ui.style.value, transcript: req.transcript ?? this.ui.transcript.value });
       this.onTakeChanged?.(take);
@@ -204,6 +205,7 @@ export class SpeakPanel {
       this.ui.progress.dataset.state = "failed";
       return null;
     } finally {
+      this.viewer.waitForTake(false);
       if (this.job === job) this.job = null;
       this.onProgress?.(null);
     }

@@ -1,6 +1,7 @@
 /** The 3D stage: renderer, camera with OrbitControls, soft lights and a floor grid (units: cm). */
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
+import { FramePacer } from "./framePacing";
 import { ResolutionGovernor } from "./resolution";
 
 /** A round soft shadow on the floor (a radial gradient texture), for when there is no shadow map. */
@@ -74,6 +75,7 @@ export class Stage {
   private readonly maxPixelRatio: number;
   private readonly governor: ResolutionGovernor | null;
   private blob: THREE.Mesh | null = null;
+  private readonly pacer: FramePacer;
 
   /** "low" on software WebGL: no MSAA, no shadow pass, one pixel per CSS pixel (see renderQuality). */
   readonly quality: Quality;
@@ -94,6 +96,7 @@ export class Stage {
     this.renderer.outputColorSpace = THREE.SRGBColorSpace;
     this.renderer.toneMapping = THREE.ACESFilmicToneMapping;
     container.appendChild(this.renderer.domElement);
+    this.pacer = new FramePacer(this.renderer.getContext());
 
     this.scene.background = new THREE.Color(0xeef1f5);
     this.scene.fog = new THREE.Fog(0xeef1f5, 900, 2600);
@@ -216,6 +219,12 @@ export class Stage {
     if (this.pinned === null && ratio !== undefined && ratio !== null) this.renderer.setPixelRatio(ratio);
     this.controls.update();
     this.renderer.render(this.scene, this.camera);
+    this.pacer.drawn();
+  }
+
+  /** Whether the GPU has finished the frame before (a frame asked for sooner would only queue: framePacing.ts). */
+  get gpuReady(): boolean {
+    return this.pacer.ready();
   }
 
   /** The pixel ratio rendered at now (below the device's while the governor saves fill). */

@@ -20,8 +20,12 @@ import { canonicalSkeleton } from "./skeleton";
 import { fetchTakeAudio, type Take } from "./takesApi";
 import type { Viewer } from "./viewer";
 
-/** Wait when less motion than this is ahead of the playhead (s). */
-export const LOW_WATER_S = 0.3;
+/**
+ * Wait when less motion than this is ahead of the playhead (s): enough for the gate, which runs on every
+ * animation frame (60 Hz, drawn or not), to pause the audio before the pose would stand still; no more, as
+ * every tenth of a second of it is a tenth less for the second piece to arrive in while the first plays.
+ */
+export const LOW_WATER_S = 0.1;
 /** Play again once this much is ahead (or the take is complete) (s). */
 export const RESUME_S = 1.5;
 
@@ -134,6 +138,8 @@ export interface StreamStats {
   pieces: number;
   /** Times playback waited for motion while playing (not counting waits after a seek). */
   stalls: number;
+  /** Where each of those waits began: the speech's time and the motion made up to then (s). */
+  stallsAt: { time: number; madeTo: number }[];
   /** Waits after a seek past the motion that had arrived. */
   seekWaits: number;
 }
@@ -163,7 +169,7 @@ export class TakeStream {
   ) {
     this.stats = {
       takeId: take.id, createdAt: performance.now(), firstPieceAt: null, startedAt: null, firstFrameAt: null, playingAt: null, doneAt: null,
-      pieces: 0, stalls: 0, seekWaits: 0,
+      pieces: 0, stalls: 0, stallsAt: [], seekWaits: 0,
     };
     window.__gesticulateStream = this.stats;
     this.note = document.createElement("div");
@@ -195,11 +201,13 @@ export class TakeStream {
       if (e instanceof ApiError) throw e;
     }
     // The stream ended early (a restart, a proxy): follow without pieces, as for any take.
+    this.viewer.waitForTake(false);
     return followTake(this.take.id, { onProgress }, undefined, fetchFn);
   }
 
   /** Stop following: the gate lets go (audio it held plays on when the finished take is shown: `position`). */
   stop(): void {
+    this.viewer.waitForTake(false);
     cancelAnimationFrame(this.raf);
     this.note.remove();
     this.stats.doneAt = performance.now();
@@ -219,6 +227,7 @@ export class TakeStream {
     this.stats.pieces++;
     if (this.stats.firstPieceAt !== null) return;
     this.stats.firstPieceAt = performance.now();
+    this.viewer.waitForTake(false);
     if (!(await this.audioReady)) return; // no audio: the finished take is shown as before
     // The first pose at once; the speech once RESUME_S of motion is there (the gate starts it).
     const ready = !mustWait(0, this.motion.arrived, this.motion.total, this.motion.fps, true);
@@ -251,7 +260,10 @@ export class TakeStream {
         this.audio.pause();
         this.held = true;
         if (seeked) this.stats.seekWaits++;
-        else this.stats.stalls++;
+        else {
+          this.stats.stalls++;
+          this.stats.stallsAt.push({ time: t, madeTo: m.arrived / m.fps });
+        }
       } else if (seeked) {
         this.stats.seekWaits++;
       }

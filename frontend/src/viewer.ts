@@ -68,6 +68,8 @@ export class Viewer {
   onFrame: ((time: number, playing: boolean) => void) | null = null;
   /** Called when the user presses play/pause, seeks or steps (kiosk idle timer). */
   onUserInput: (() => void) | null = null;
+  /** While set, the loop draws nothing (the canvas keeps its last frame): see `waitForTake`. */
+  private drawingHeld = false;
 
   constructor() {
     this.stage = new Stage(this.ui.viewport);
@@ -87,6 +89,7 @@ export class Viewer {
     this.updateControls();
     let last = performance.now();
     this.stage.renderer.setAnimationLoop((now: number) => {
+      if (this.drawingHeld || !this.stage.gpuReady) return;
       // Clamp the step so a hidden tab doesn't jump ahead on its return (the audio clock needs none).
       const dt = Math.min((now - last) / 1000, 0.1);
       last = now;
@@ -158,6 +161,16 @@ export class Viewer {
     this.box = null;
     this.frameCurrent();
     this.updateControls();
+  }
+
+  /**
+   * While a take is being made and nothing of it has arrived (true), a software renderer draws
+   * nothing: the canvas keeps its last frame. There is nothing new to show but the idle sway,
+   * and each SwiftShader frame costs the CPU (50-70 ms of it measured here) that a server on
+   * the same machine (a kiosk without a GPU) makes the take with. A GPU draws on.
+   */
+  waitForTake(waiting: boolean): void {
+    this.drawingHeld = waiting && this.stage.quality === "low";
   }
 
   /** The loop to show while nothing is loaded. */

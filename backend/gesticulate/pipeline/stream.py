@@ -55,7 +55,7 @@ from gesticulate.formats.motion_json import motion_to_json
 from gesticulate.motion.motion import Motion, resample
 from gesticulate.pipeline.compose import keep_torso_lean, place_clips
 from gesticulate.pipeline.conditions import StyleChoice, choose_gamma, hold_pauses, speech_frames
-from gesticulate.pipeline.pauses import settle_pauses
+from gesticulate.pipeline.pauses import settle_pauses, settling
 from gesticulate.pipeline.synthesize import (
     Progress,
     SynthesisError,
@@ -162,10 +162,10 @@ def stream_chunks(samples: NDArray, rate: int, lead_s: float = LEAD_S, join_s: f
         after = cuts[(cuts >= lo) & (cuts <= hi)]
         bounds.append(int(after[0]) if len(after) else quietest_sample(samples, rate, lo, hi))
     # The later ones: the latest pause within the limit.
-    while end - bounds[-1] > limit(bounds[-1]):
+    while end - bounds[-1] > (most := limit(bounds[-1])):
         a = bounds[-1]
-        within = cuts[(cuts >= a + shortest) & (cuts <= a + limit(a))]
-        bounds.append(int(within[-1]) if len(within) else quietest_sample(samples, rate, a + limit(a) // 2, a + limit(a)))
+        within = cuts[(cuts >= a + shortest) & (cuts <= a + most)]
+        bounds.append(int(within[-1]) if len(within) else quietest_sample(samples, rate, a + most // 2, a + most))
     bounds.append(end)
     return [Chunk(a, b) for a, b in itertools.pairwise(bounds) if b > a]
 
@@ -177,13 +177,12 @@ def recognize_chunk(synth: Synthesizer, samples: NDArray, rate: int, chunk: Chun
     return replace(heard, words=[Word(w.text, w.start + offset, w.end + offset) for w in heard.words])
 
 
-def hear(synth: Synthesizer, audio: DecodedAudio, transcript: str | None) -> Iterator[Heard]:
+def hear(synth: Synthesizer, audio: DecodedAudio, transcript: str | None, chunks: list[Chunk]) -> Iterator[Heard]:
     """The words of a take step by step: a given transcript aligned at once, else one speech chunk at a time."""
     if transcript:
         heard = synth.transcribe(audio, transcript)
         yield Heard(heard.english_words(), heard.words, math.inf, heard)
         return
-    chunks = stream_chunks(audio.samples, audio.sample_rate)
     known: list[Word] = []
     for i, chunk in enumerate(chunks):
         heard = recognize_chunk(synth, audio.samples, audio.sample_rate, chunk, known)
@@ -201,13 +200,16 @@ def hear(synth: Synthesizer, audio: DecodedAudio, transcript: str | None) -> Ite
 class FeatureTrack:
     """The batch run's speech features (``audio_features``), analysed in its 30 s pieces in a thread.
 
-    Frame ``i`` is exact once the pieces around its time are analysed: ``ready`` frames so far.
+    Frame ``i`` is exact once the pieces around its time are analysed: ``ready`` frames so far. One piece is
+    analysed ahead of what was asked for, not all at once: the first motion needs only the first piece, and the
+    later ones would take a core from Whisper's first call (and from a browser drawing on the same machine).
     """
 
     samples: NDArray
     n_frames: int
     rate: int = DEFAULT_SAMPLE_RATE
     _pool: ThreadPoolExecutor = field(default_factory=lambda: ThreadPoolExecutor(max_workers=1))
+    _starts: list[int] = field(default_factory=list)
     _futures: list[Future[tuple[NDArray, NDArray]]] = field(default_factory=list)
     _times: list[NDArray] = field(default_factory=list)
     _feats: list[NDArray] = field(default_factory=list)
@@ -215,11 +217,20 @@ class FeatureTrack:
     ready: int = 0
 
     def __post_init__(self) -> None:
-        y = np.asarray(self.samples, np.float32).reshape(-1)
-        chunk, pad = int(CHUNK_S * self.rate), int(PAD_S * self.rate)
-        whole = len(y) <= chunk
-        for start in range(0, max(len(y), 1), chunk):
-            self._futures.append(self._pool.submit(self._piece, y, start, chunk, pad, whole))
+        self._y = np.asarray(self.samples, np.float32).reshape(-1)
+        self._chunk, self._pad = int(CHUNK_S * self.rate), int(PAD_S * self.rate)
+        self._starts = list(range(0, max(len(self._y), 1), self._chunk))
+        self._submit(1)
+
+    def _submit(self, count: int) -> None:
+        """Have the first ``count`` pieces analysed (in order, in the thread)."""
+        whole = len(self._y) <= self._chunk
+        for start in self._starts[len(self._futures) : count]:
+            self._futures.append(self._pool.submit(self._piece, self._y, start, self._chunk, self._pad, whole))
+
+    def prefetch(self) -> None:
+        """Analyse the remaining pieces in the thread from now on (once the first motion is out)."""
+        self._submit(len(self._starts))
 
     def _piece(self, y: NDArray, start: int, chunk: int, pad: int, whole: bool) -> tuple[NDArray, NDArray]:
         lo = max(0, start - pad)
@@ -230,12 +241,14 @@ class FeatureTrack:
 
     def wait(self, frames: int) -> int:
         """Analyse until at least ``frames`` frames are exact (or all are); returns how many are."""
-        while self.ready < min(frames, self.n_frames) and len(self._times) < len(self._futures):
-            t, f = self._futures[len(self._times)].result()
+        while self.ready < min(frames, self.n_frames) and len(self._times) < len(self._starts):
+            i = len(self._times)
+            self._submit(i + 1)
+            t, f = self._futures[i].result()
             self._times.append(t)
             self._feats.append(f)
             src_t, src = np.concatenate(self._times), np.concatenate(self._feats)
-            last = len(self._times) == len(self._futures)
+            last = len(self._times) == len(self._starts)
             dst_t = np.arange(self.n_frames) / FPS
             # Interpolation between two pieces needs both: only frames up to the last analysed time are final.
             n = self.n_frames if last else int(np.searchsorted(dst_t, src_t[-1], side="right"))
@@ -444,7 +457,15 @@ class _Stream:
             clip = self.clips[self.seamed]
             side = replace(clip, fade_out=0) if not self.opened else replace(clip, fade_in=0)
             edge = min(edge, _seam_span(side, self.n_frames)[0])
-        return self.n_frames if edge >= self.n_frames else int(max(self.published, edge - SETTLE_MARGIN))
+        if edge >= self.n_frames:
+            return self.n_frames
+        # A frame that settling changes needs SETTLE_MARGIN frames of final motion after it; one where someone speaks
+        # (or a unit holds) is final as it is. So the published motion reaches the edge through speech: the first piece
+        # is then about 0.8 s longer, and the page plays it while the next chunk is recognised.
+        start = int(max(self.published, edge - SETTLE_MARGIN))
+        moved = settling(speech_frames(self.spoken, self.n_frames, FPS), held_mask(self.clips, self.n_frames), FPS)
+        resting = np.flatnonzero(moved[start:edge])
+        return start + int(resting[0]) if len(resting) else int(max(self.published, edge))
 
     def emit(self, final: bool) -> None:
         """Settle and publish every frame nothing can change any more."""
@@ -460,6 +481,7 @@ class _Stream:
         self.publish(Piece(self.pieces, a, n, piece, list(self.spoken), [c.placement for c in self.clips]))
         if self.first_piece_s is None:
             self.first_piece_s = time.perf_counter() - self.t0
+            self.features.prefetch()
         self.pieces += 1
         self.published = stop
         _report(self.progress, "generate", stop / n)
@@ -528,17 +550,20 @@ def synthesize_streamed(
     req = request.checked()
     timings = dict(timings or {})
     n_frames = frames_for(len(audio.samples), audio.sample_rate)
-    track = FeatureTrack(audio.samples, n_frames)
     _report(progress, "transcribe", 0.0)
     heard: queue.Queue[Heard | BaseException | None] = queue.Queue()
     first_heard: Transcription | None = None  # what the take records of its recognition
     heard_s: list[float] = []  # seconds each step of recognition took
     stop = threading.Event()
 
+    # The chunks are cut here, before the feature thread starts: cut in the listening thread, their numpy calls
+    # waited for the GIL behind librosa's and Whisper started 0.15 s later.
+    chunks = [] if req.transcript else stream_chunks(audio.samples, audio.sample_rate)
+
     def listen() -> None:
         try:
             clock = time.perf_counter()
-            for h in hear(synth, audio, req.transcript):
+            for h in hear(synth, audio, req.transcript, chunks):
                 if stop.is_set():
                     return
                 heard_s.append(time.perf_counter() - clock)
@@ -551,6 +576,7 @@ def synthesize_streamed(
     # Recognition first: it needs only the recogniser, so the drawing models may still be loading (a fresh CLI).
     listener = threading.Thread(target=listen, name="stream-hear", daemon=True)
     listener.start()
+    track = FeatureTrack(audio.samples, n_frames)
     try:
         run = _Stream(synth, req, n_frames, track, publish, progress)
         while (item := heard.get()) is not None:
