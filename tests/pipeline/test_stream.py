@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import math
@@ -13,14 +14,28 @@ import pytest
 from numpy.typing import NDArray
 
 from gesticulate.audio.decode import DecodedAudio
+from gesticulate.audio.features import audio_features
+from gesticulate.blending.clips import known_frames
 from gesticulate.blending.resample import seam_regions
+from gesticulate.blending.seams import SeamConfig, join_seams
 from gesticulate.constants import FPS
 from gesticulate.paths import REPO_ROOT
 from gesticulate.pipeline import SynthesisError, SynthesisRequest, SynthesisResult, Synthesizer
-from gesticulate.pipeline.compose import place_clips
-from gesticulate.pipeline.conditions import speech_frames
+from gesticulate.pipeline.compose import generate_around, place_clips
+from gesticulate.pipeline.conditions import build_conditions, speech_frames
 from gesticulate.pipeline.pauses import rest_weights
-from gesticulate.pipeline.stream import LEAD_S, LEAD_SLACK, RAMP, SETTLE_MARGIN, Piece, stream_chunks, synthesize_streamed
+from gesticulate.pipeline.stream import (
+    LEAD_S,
+    LEAD_SLACK,
+    RAMP,
+    SETTLE_MARGIN,
+    FeatureTrack,
+    Piece,
+    _Stream,
+    stream_chunks,
+    synthesize_streamed,
+)
+from gesticulate.retrieval.inference import Placement
 from gesticulate.transcript.vad import cut_points, plan_chunks
 
 from .conftest import espeak
@@ -63,6 +78,62 @@ def test_streamed_take_is_the_batch_take_outside_the_seams(synthesizer: Synthesi
     np.testing.assert_allclose(steps[0][both], steps[1][both], atol=1e-3)
     # And the seams were joined: the streamed motion differs from the batch one somewhere inside them.
     assert np.abs(streamed.motion.rotations[~same] - batch.motion.rotations[~same]).max() > 1e-3
+
+
+@pytest.mark.parametrize("drawn_into", ["core", "fade-out"])
+def test_a_unit_drawn_in_part_when_it_opens_is_joined_as_the_batch_run_joins_it(
+    synthesizer: Synthesizer, long_speech: DecodedAudio, drawn_into: str,
+) -> None:
+    """A unit whose opening seam is ready before the windows have drawn all of it (the stream joins seams after
+    every window while the page is hungry) must still be closed, and leaned, as the batch run does it.
+
+    The unit is placed here, not retrieved, so the case does not hang on which retrieval model is shipped. Without
+    eq. 26 nothing is drawn twice, so the stream's joined motion is the batch run's at every frame."""
+    synth = dataclasses.replace(synthesizer, seams=SeamConfig(fade=synthesizer.seams.fade, resample=False))
+    gen, fade = synth.generator, synth.seams.fade
+    step = gen.cfg.window - gen.cfg.seed_frames
+    n = math.ceil(long_speech.duration * FPS - 1e-6)
+    unit = min((u for u in synth.library.units if u.fps == FPS and step < u.frames < 2 * step), key=lambda u: u.id)
+    # The second window's last frame falls inside the unit's core, or inside its fade-out.
+    edge = 2 * step
+    start = edge - unit.frames + (fade + 20 if drawn_into == "core" else fade // 2)
+    assert fade <= start and start + unit.frames < n
+    heard = synth.transcribe(long_speech, TEXT)
+    words = heard.english_words()
+    placement = Placement(unit.id, unit.type, start / FPS, (start + unit.frames) / FPS, 0, words[0].text, 1.0)
+    clips = place_clips([placement], synth.library, gen, n, fade)
+    assert len(clips) == 1 and clips[0].start == start and clips[0].fade_out == fade
+    request = SynthesisRequest(seed=4, steps=6)
+
+    run = _Stream(synth, request, n, FeatureTrack(long_speech.samples, n), lambda p: None, None)
+    try:
+        run.words, run.spoken, run.horizon = words, heard.words, math.inf
+        run.features.wait(n)
+        run.clips = list(clips)  # the run replaces a unit by its joined clip in its own list
+        run.known[:n], run.mask[:n] = known_frames(clips, n, gen.feature_dim, run.channels)
+        cond = run.conditions()
+        opened_at: list[int] = []
+        while run.can_draw(n):  # as ``advance`` runs while the page is hungry: seams joined after every window
+            run.draw(cond)
+            run.join(cond)
+            if (run.opened or run.seamed) and not opened_at:
+                opened_at.append(run.generated)
+        run.join(cond)
+    finally:
+        run.features.close()
+    clip = clips[0]
+    assert opened_at == [edge], "the opening seam is joined when the second window is drawn"
+    lo, hi = (clip.core[0], clip.core[1]) if drawn_into == "core" else (clip.core[1], clip.stop)
+    assert lo < edge < hi, "the unit is drawn only in part then"
+    assert run.seamed == 1 and not run.opened, "both seams joined in the end"
+
+    feats = audio_features(long_speech.samples, long_speech.sample_rate, FPS, n)
+    batch_cond, _ = build_conditions(feats, words, "", None, synth.encoder, FPS)
+    seed = gen.seed_features(None)
+    rng = np.random.default_rng(request.seed)
+    generated, joined_clips = generate_around(gen, batch_cond, clips, n, seed, request.steps or 0, rng)
+    batch = join_seams(gen, batch_cond, generated, joined_clips, seed, rng, synth.seams)
+    np.testing.assert_allclose(run.joined[:n], batch, atol=1e-5)
 
 
 def synthesizer_stream(

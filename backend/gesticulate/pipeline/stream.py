@@ -396,13 +396,16 @@ class _Stream:
 
         A unit's two seams are joined one at a time, so the frames up to where it fades out can be
         published before the motion after it is drawn (units last up to 20 s); the seams ready
-        together are redrawn in one batch.
+        together are redrawn in one batch. The closing one waits for the whole unit: a part of it
+        has no fade-out (it ends where the drawing does), and once done a unit is not visited again,
+        so its frames drawn later would keep the drawn spine instead of the unit's torso lean.
         """
         drawn = min(self.generated, self.n_frames)
         sides: list[Clip] = []
         while self.seamed < len(self.clips):
-            clip = self._as_generated(self.clips[self.seamed], drawn)
-            if clip is None:
+            placed = self.clips[self.seamed]
+            clip = self._as_generated(placed, drawn)
+            if clip is None or (self.opened and len(clip.features) < len(placed.features)):
                 break
             side = replace(clip, fade_out=0) if not self.opened else replace(clip, fade_in=0)
             if self._seam_reach(side) > drawn:
@@ -428,13 +431,15 @@ class _Stream:
         Its spine turned to lean as in the unit over the drawn hips (``keep_torso_lean``, also on the
         motion of its core), then the channels not held taken from the drawn motion (``adopt_generated``).
         Both are frame by frame, so a part of the unit gets what the whole one will; None before any is drawn.
+        The motion is leaned over the whole unit's core only: a part drawn into the fade-out has no fade-out
+        of its own, and the batch run cross-fades the unit out of motion it did not lean.
         """
         m = min(len(placed.features), drawn - placed.start)
         if m <= placed.fade_in:
             return None
         part = placed if m == len(placed.features) else replace(placed, features=placed.features[:m], fade_out=0)
         leaned, turned = keep_torso_lean(self.synth.generator, self.drawn[: self.n_frames], [part])
-        a, b = part.core
+        a, b = part.core[0], min(part.core[1], placed.core[1])
         self.joined[a:b] = leaned[a:b]
         return adopt_generated(turned, leaned, self.channels)[0]
 
