@@ -9,26 +9,32 @@
  * fence signals before the next animation frame and nothing is skipped.
  */
 
+/** Longest wait for a fence (ms): a browser that updates a fence's status late must still draw (10 frames a second). */
+export const MAX_WAIT_MS = 100;
+
 export class FramePacer {
   private fence: WebGLSync | null = null;
+  private fencedAt = 0;
 
   constructor(private readonly gl: WebGL2RenderingContext | WebGLRenderingContext) {}
 
-  /** Whether the frame before has been drawn (always true without WebGL2 fences). */
-  ready(): boolean {
+  /** Whether the frame before has been drawn, at `now` (ms); always true without WebGL2 fences. */
+  ready(now: number): boolean {
     const gl = this.gl;
     if (this.fence === null || !("fenceSync" in gl)) return true;
-    if (gl.getSyncParameter(this.fence, gl.SYNC_STATUS) !== gl.SIGNALED) return false;
+    const done = gl.getSyncParameter(this.fence, gl.SYNC_STATUS) === gl.SIGNALED;
+    if (!done && now - this.fencedAt < MAX_WAIT_MS) return false;
     gl.deleteSync(this.fence);
     this.fence = null;
     return true;
   }
 
-  /** Call after drawing a frame. */
-  drawn(): void {
+  /** Call after drawing a frame at `now` (ms). */
+  drawn(now: number): void {
     const gl = this.gl;
     if (!("fenceSync" in gl)) return;
     this.fence = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
+    this.fencedAt = now;
     gl.flush();
   }
 }

@@ -219,12 +219,12 @@ export class Stage {
     if (this.pinned === null && ratio !== undefined && ratio !== null) this.renderer.setPixelRatio(ratio);
     this.controls.update();
     this.renderer.render(this.scene, this.camera);
-    this.pacer.drawn();
+    this.pacer.drawn(now);
   }
 
-  /** Whether the GPU has finished the frame before (a frame asked for sooner would only queue: framePacing.ts). */
-  get gpuReady(): boolean {
-    return this.pacer.ready();
+  /** Whether the GPU has finished the frame before, at `now` (ms; a frame asked for sooner would only queue: framePacing.ts). */
+  gpuReady(now: number): boolean {
+    return this.pacer.ready(now);
   }
 
   /** The pixel ratio rendered at now (below the device's while the governor saves fill). */

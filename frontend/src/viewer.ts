@@ -89,7 +89,6 @@ export class Viewer {
     this.updateControls();
     let last = performance.now();
     this.stage.renderer.setAnimationLoop((now: number) => {
-      if (this.drawingHeld || !this.stage.gpuReady) return;
       // Clamp the step so a hidden tab doesn't jump ahead on its return (the audio clock needs none).
       const dt = Math.min((now - last) / 1000, 0.1);
       last = now;
@@ -98,6 +97,8 @@ export class Viewer {
       const root = this.mannequin.rootWorldPosition(this.rootPos);
       if (this.ui.follow.checked) this.stage.follow(root);
       this.stage.groundAt(root);
+      // The pose is always the clock's (the test hook and the camera read it); only the drawing waits.
+      if (this.drawingHeld || !this.stage.gpuReady(now)) return;
       this.stage.render(now);
       this.renderCount++;
       if (this.firstFramePending) {

@@ -55,7 +55,7 @@ from gesticulate.formats.motion_json import motion_to_json
 from gesticulate.motion.motion import Motion, resample
 from gesticulate.pipeline.compose import keep_torso_lean, place_clips
 from gesticulate.pipeline.conditions import StyleChoice, choose_gamma, hold_pauses, speech_frames
-from gesticulate.pipeline.pauses import settle_pauses, settling
+from gesticulate.pipeline.pauses import settle_pauses
 from gesticulate.pipeline.synthesize import (
     Progress,
     SynthesisError,
@@ -462,15 +462,7 @@ class _Stream:
             clip = self.clips[self.seamed]
             side = replace(clip, fade_out=0) if not self.opened else replace(clip, fade_in=0)
             edge = min(edge, _seam_span(side, self.n_frames)[0])
-        if edge >= self.n_frames:
-            return self.n_frames
-        # A frame that settling changes needs SETTLE_MARGIN frames of final motion after it; one where someone speaks
-        # (or a unit holds) is final as it is. So the published motion reaches the edge through speech: the first piece
-        # is then about 0.8 s longer, and the page plays it while the next chunk is recognised.
-        start = int(max(self.published, edge - SETTLE_MARGIN))
-        moved = settling(speech_frames(self.spoken, self.n_frames, FPS), held_mask(self.clips, self.n_frames), FPS)
-        resting = np.flatnonzero(moved[start:edge])
-        return start + int(resting[0]) if len(resting) else int(max(self.published, edge))
+        return self.n_frames if edge >= self.n_frames else int(max(self.published, edge - SETTLE_MARGIN))
 
     def emit(self, final: bool) -> None:
         """Settle and publish every frame nothing can change any more."""
