@@ -3,7 +3,7 @@
  * gesture on screen after the upload completed (the take accepted), the first piece, the take
  * finished, and whether playback from the first piece ever waited for motion (it must not).
  * Writes test-results/stream-measure-<project>.json with the load average before and after, the
- * worker's own timings (its clock starts when it takes the job) and where playback waited, if it did.
+ * worker's own timings (its clock starts with its streamed run) and where playback waited, if it did.
  * Runs in both projects (each makes its own take): the compositor's cost differs between them.
  */
 import { existsSync, mkdirSync, writeFileSync } from "node:fs";
@@ -44,7 +44,7 @@ test("streamed upload: first gesture on screen, stalls, total", async ({ page })
   const s = await stats();
   if (!s || s.firstFrameAt === null || s.firstPieceAt === null || s.doneAt === null) throw new Error("no streamed take");
   const timeOrigin = await page.evaluate(() => performance.timeOrigin);
-  // The worker's own clock (from its start on the take): where the page's figure differs, the difference is delivery.
+  // The worker's own clock (from the start of its streamed run): where the page's figure differs, the rest is hand-over and delivery.
   const take = (await (await page.request.get(`/api/takes/${s.takeId}`)).json()) as { timings?: Record<string, number> };
   const results = {
     wav: basename(wav), durationS: duration, takeAcceptedAtEpochS: (timeOrigin + s.createdAt) / 1000,

@@ -207,7 +207,6 @@ export class TakeStream {
 
   /** Stop following: the gate lets go (audio it held plays on when the finished take is shown: `position`). */
   stop(): void {
-    this.viewer.waitForTake(false);
     cancelAnimationFrame(this.raf);
     this.note.remove();
     this.stats.doneAt = performance.now();

@@ -200,9 +200,9 @@ def hear(synth: Synthesizer, audio: DecodedAudio, transcript: str | None, chunks
 class FeatureTrack:
     """The batch run's speech features (``audio_features``), analysed in its 30 s pieces in a thread.
 
-    Frame ``i`` is exact once the pieces around its time are analysed: ``ready`` frames so far. One piece is
-    analysed ahead of what was asked for, not all at once: the first motion needs only the first piece, and the
-    later ones would take a core from Whisper's first call (and from a browser drawing on the same machine).
+    Frame ``i`` is exact once the pieces around its time are analysed: ``ready`` frames so far. Until ``prefetch``
+    only the pieces asked for are analysed: the first motion needs only the first piece, and the later ones would
+    take a core from Whisper's first call (and from a browser drawing on the same machine).
     """
 
     samples: NDArray
@@ -554,7 +554,7 @@ def synthesize_streamed(
     stop = threading.Event()
 
     # The chunks are cut here, before the feature thread starts: cut in the listening thread, their numpy calls
-    # waited for the GIL behind librosa's and Whisper started 0.15 s later.
+    # waited for the GIL behind librosa's (Whisper's first call started up to 0.17 s late in one profile).
     chunks = [] if req.transcript else stream_chunks(audio.samples, audio.sample_rate)
 
     def listen() -> None:
