@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from gesticulate.audio.decode import DecodedAudio
 from gesticulate.audio.features import audio_features
-from gesticulate.blending.clips import known_frames
+from gesticulate.blending.clips import held_mask, known_frames
 from gesticulate.blending.resample import seam_regions
 from gesticulate.blending.seams import SeamConfig, join_seams
 from gesticulate.constants import FPS
@@ -23,7 +23,7 @@ from gesticulate.paths import REPO_ROOT
 from gesticulate.pipeline import SynthesisError, SynthesisRequest, SynthesisResult, Synthesizer
 from gesticulate.pipeline.compose import generate_around, place_clips
 from gesticulate.pipeline.conditions import build_conditions, speech_frames
-from gesticulate.pipeline.pauses import rest_weights
+from gesticulate.pipeline.pauses import rest_weights, settle_pauses
 from gesticulate.pipeline.stream import (
     LEAD_S,
     LEAD_SLACK,
@@ -134,6 +134,39 @@ def test_a_unit_drawn_in_part_when_it_opens_is_joined_as_the_batch_run_joins_it(
     generated, joined_clips = generate_around(gen, batch_cond, clips, n, seed, request.steps or 0, rng)
     batch = join_seams(gen, batch_cond, generated, joined_clips, seed, rng, synth.seams)
     np.testing.assert_allclose(run.joined[:n], batch, atol=1e-5)
+
+
+def test_published_frames_are_final_while_the_words_come_in_chunk_by_chunk(
+    synthesizer: Synthesizer, long_speech: DecodedAudio,
+) -> None:
+    """Every frame goes out only once nothing can change it: what was published while the words were still coming
+    (the pieces are published through speech, up to the edge of what is final) is what the finished motion settles to.
+
+    The words are revealed chunk by chunk as the recogniser would hear them, after a first short chunk (2.5 s, too
+    little for the first window: its edge lies before frame 0)."""
+    heard = synthesizer.transcribe(long_speech, TEXT)
+    words, spoken = heard.english_words(), heard.words
+    chunks = stream_chunks(long_speech.samples, long_speech.sample_rate)
+    assert len(chunks) >= 2
+    n = math.ceil(long_speech.duration * FPS - 1e-6)
+    published: list[tuple[int, int]] = []
+    run = _Stream(synthesizer, SynthesisRequest(seed=3), n, FeatureTrack(long_speech.samples, n),
+                  lambda p: published.append((p.start, p.start + p.motion.num_frames)), None)
+    try:
+        for later in [2.5, *(c.start / long_speech.sample_rate for c in chunks[1:])]:
+            run.words = [w for w in words if w.start < later]
+            run.spoken = [w for w in spoken if w.start < later]
+            run.horizon = later
+            run.advance()
+            assert run.published <= run.generated, "nothing is published before it is drawn"
+        assert published and published[0][0] == 0
+        run.words, run.spoken, run.horizon = words, spoken, math.inf
+        run.advance(final=True)
+    finally:
+        run.features.close()
+    assert len(published) >= 2 and published[0][1] < n, "pieces went out before the last words were known"
+    finished = settle_pauses(run.joined[:n], speech_frames(run.spoken, n, FPS), held_mask(run.clips, n), FPS)
+    np.testing.assert_allclose(run.final, finished, atol=1e-5)
 
 
 def synthesizer_stream(

@@ -26,6 +26,13 @@ def rest_weights(speaking: NDArray[np.bool_], fps: float, settle_s: float = SETT
     return np.clip(distance / settle_s, 0.0, 1.0)
 
 
+def settling(speaking: NDArray[np.bool_], fixed: NDArray[np.bool_], fps: float) -> NDArray[np.bool_]:
+    """The frames ``settle_pauses`` changes; every other frame it hands back as it got it, whatever its neighbours."""
+    moved = rest_weights(speaking, fps) > 0
+    moved[fixed] = False
+    return moved
+
+
 def settle_pauses(
     features: NDArray[np.float32], speaking: NDArray[np.bool_], fixed: NDArray[np.bool_], fps: float,
 ) -> NDArray[np.float32]:

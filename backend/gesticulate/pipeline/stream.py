@@ -55,7 +55,7 @@ from gesticulate.formats.motion_json import motion_to_json
 from gesticulate.motion.motion import Motion, resample
 from gesticulate.pipeline.compose import keep_torso_lean, place_clips
 from gesticulate.pipeline.conditions import StyleChoice, choose_gamma, hold_pauses, speech_frames
-from gesticulate.pipeline.pauses import settle_pauses
+from gesticulate.pipeline.pauses import settle_pauses, settling
 from gesticulate.pipeline.synthesize import (
     Progress,
     SynthesisError,
@@ -88,7 +88,7 @@ MIN_CHUNK_S = 2.0  # no chunk shorter than this, unless the speech is
 
 # Pieces go out at once while less than this much motion is published ahead of where the page
 # plays (counted from the first piece); further ahead, seams are joined once per recognised chunk,
-# in bigger batches.
+# in bigger batches, and the speech features are analysed ahead of need.
 HUNGRY_S = 8.0
 # Recognised speech needed after a window before it is drawn: a unit found on a later word starts
 # a third of its length before it; units up to 3x this long start where the batch run puts them.
@@ -202,7 +202,7 @@ class FeatureTrack:
 
     Frame ``i`` is exact once the pieces around its time are analysed: ``ready`` frames so far. Until ``prefetch``
     only the pieces asked for are analysed: the first motion needs only the first piece, and the later ones would
-    take a core from Whisper's first call (and from a browser drawing on the same machine).
+    take a core from Whisper while the page is still short of motion (and from a browser drawing on the same machine).
     """
 
     samples: NDArray
@@ -462,7 +462,17 @@ class _Stream:
             clip = self.clips[self.seamed]
             side = replace(clip, fade_out=0) if not self.opened else replace(clip, fade_in=0)
             edge = min(edge, _seam_span(side, self.n_frames)[0])
-        return self.n_frames if edge >= self.n_frames else int(max(self.published, edge - SETTLE_MARGIN))
+        if edge >= self.n_frames:
+            return self.n_frames
+        # The edge is negative before anything is drawn (a unit to come reaches ``fade`` frames before the frontier).
+        edge = max(self.published, edge)
+        # A frame that settling changes needs SETTLE_MARGIN frames of final motion after it; one where someone speaks
+        # (or a unit holds) is final as it is. So the published motion reaches the edge through speech: the first piece
+        # is then about 1 s longer, and the page plays it while the next chunk is recognised.
+        start = max(self.published, edge - SETTLE_MARGIN)
+        moved = settling(speech_frames(self.spoken, self.n_frames, FPS), held_mask(self.clips, self.n_frames), FPS)
+        resting = np.flatnonzero(moved[start:edge])
+        return start + int(resting[0]) if len(resting) else edge
 
     def emit(self, final: bool) -> None:
         """Settle and publish every frame nothing can change any more."""
@@ -478,9 +488,10 @@ class _Stream:
         self.publish(Piece(self.pieces, a, n, piece, list(self.spoken), [c.placement for c in self.clips]))
         if self.first_piece_s is None:
             self.first_piece_s = time.perf_counter() - self.t0
-            self.features.prefetch()
         self.pieces += 1
         self.published = stop
+        if not self.hungry():  # the page has a buffer: the spare core may analyse ahead
+            self.features.prefetch()
         _report(self.progress, "generate", stop / n)
 
     def decode(self, a: int, stop: int) -> Motion:
