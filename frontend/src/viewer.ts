@@ -148,13 +148,18 @@ export class Viewer {
     if (!this.stage.userMoved) this.frameCurrent();
   }
 
-  /** Back to the rest pose with nothing loaded (kiosk reset). */
+  /** Back to the idle loop (the rest pose without one) with nothing loaded (kiosk reset). */
   unload(): void {
     this.transport.attach(null);
     this._playing = null;
     this.player.unload();
-    this.mannequin.restPose();
-    this.avatar?.setPose([0, 95, 0], canonicalSkeleton.joints.flatMap(() => [0, 0, 0, 1]));
+    // Posed now, not at the next animation frame: until then the test hook (and the camera's framing) read the pose.
+    if (this.idle) {
+      this.showIdle(performance.now() / 1000);
+    } else {
+      this.mannequin.restPose();
+      this.avatar?.setPose([0, 95, 0], canonicalSkeleton.joints.flatMap(() => [0, 0, 0, 1]));
+    }
     this.title = this.idle ? IDLE_TITLE : "Rest pose";
     this.ui.nowPlaying.textContent = this.title;
     this.ui.seek.disabled = this.ui.play.disabled = true;
