@@ -453,7 +453,8 @@ class _Stream:
         return min(reach, self.n_frames)
 
     def stable(self, final: bool) -> int:
-        """Frames before this one are final: settled with final motion on both sides, nothing left to change them."""
+        """Frames before this one are final: joined, and settled (a frame away from speech and units with final motion
+        on both sides; one where someone speaks or a unit holds is final as it is), nothing left to change them."""
         edge = min(self.generated, self.n_frames)
         if not final:
             # A unit still to come starts at the frontier and in undrawn frames; its seam reaches ``fade`` frames before it.
