@@ -229,7 +229,7 @@ class FeatureTrack:
             self._futures.append(self._pool.submit(self._piece, self._y, start, self._chunk, self._pad, whole))
 
     def prefetch(self) -> None:
-        """Analyse the remaining pieces in the thread from now on (once the first motion is out)."""
+        """Analyse the remaining pieces in the thread from now on (once the page has motion to spare)."""
         self._submit(len(self._starts))
 
     def _piece(self, y: NDArray, start: int, chunk: int, pad: int, whole: bool) -> tuple[NDArray, NDArray]:
@@ -452,9 +452,12 @@ class _Stream:
             reach = max(reach, window_around(shifted, self.n_frames + s, w) + w - s)
         return min(reach, self.n_frames)
 
-    def stable(self, final: bool) -> int:
+    def stable(self, final: bool, speaking: NDArray[np.bool_], fixed: NDArray[np.bool_]) -> int:
         """Frames before this one are final: joined, and settled (a frame away from speech and units with final motion
-        on both sides; one where someone speaks or a unit holds is final as it is), nothing left to change them."""
+        on both sides; one where someone speaks or a unit holds is final as it is), nothing left to change them.
+
+        ``speaking`` and ``fixed`` are the take's speech frames and the frames its units hold, as ``settle_pauses``
+        gets them."""
         edge = min(self.generated, self.n_frames)
         if not final:
             # A unit still to come starts at the frontier and in undrawn frames; its seam reaches ``fade`` frames before it.
@@ -471,19 +474,18 @@ class _Stream:
         # (or a unit holds) is final as it is. So the published motion reaches the edge through speech: the first piece
         # is then about 1 s longer, and the page plays it while the next chunk is recognised.
         start = max(self.published, edge - SETTLE_MARGIN)
-        moved = settling(speech_frames(self.spoken, self.n_frames, FPS), held_mask(self.clips, self.n_frames), FPS)
-        resting = np.flatnonzero(moved[start:edge])
+        resting = np.flatnonzero(settling(speaking, fixed, FPS)[start:edge])
         return start + int(resting[0]) if len(resting) else edge
 
     def emit(self, final: bool) -> None:
         """Settle and publish every frame nothing can change any more."""
-        a, stop, n = self.published, self.stable(final), self.n_frames
+        n = self.n_frames
+        speaking, fixed = speech_frames(self.spoken, n, FPS), held_mask(self.clips, n)
+        a, stop = self.published, self.stable(final, speaking, fixed)
         if stop <= a:
             return
         lo, hi = max(0, a - SETTLE_MARGIN), min(n, stop + SETTLE_MARGIN)
-        speaking = speech_frames(self.spoken, n, FPS)[lo:hi]
-        fixed = held_mask(self.clips, n)[lo:hi]
-        settled = settle_pauses(self.joined[lo:hi], speaking, fixed, FPS)
+        settled = settle_pauses(self.joined[lo:hi], speaking[lo:hi], fixed[lo:hi], FPS)
         self.final[a:stop] = settled[a - lo : stop - lo]
         piece = self.decode(a, stop)
         self.publish(Piece(self.pieces, a, n, piece, list(self.spoken), [c.placement for c in self.clips]))
