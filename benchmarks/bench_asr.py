@@ -4,14 +4,18 @@ Usage:
   python benchmarks/bench_asr.py [--only beat2 espeak] [--voices V ...] [--sentences N] [--asr-model DIR] [--json out.json]
 
 Part "beat2": the BEAT2 take (64 s of conversational English) against its TextGrid (199 words):
-  whisper            Whisper base (int8, Silero VAD) greedy, with beams of 3 and 5 (the default marked)
+  whisper            Whisper base (int8, Silero VAD) greedy, with beams of 3 and 5 (the default marked),
+                     and the default with its encoder reading every window's whole 30 s (the baseline of
+                     the shorter encoder pass: Whisper as trained, padding and all)
   whisper + align    Whisper's words, timed by forced alignment (pocketsphinx) instead of Whisper
   pocketsphinx       the old recogniser (VAD chunks, its default worker processes)
   align, true text   forced alignment of the TextGrid's own text: the transcript-given path
   whisper, true text Whisper's times carried to the true text (the matched words): the other
                      candidate for the transcript-given path
 Part "espeak": benchmarks/data/asr_sentences.txt (110 sentences written for this) spoken by
-espeak-ng in voices the gesture library does not use, 10 sentences a take with 0.6 s pauses.
+espeak-ng in voices the gesture library does not use, 10 sentences a take with 0.6 s pauses; and
+part "one by one": the same sentences, each its own take (2-5 s: the short windows of a streamed
+take's first chunk and of live mode), the default against its whole-window baseline.
 
 WER: lower case, punctuation stripped, Levenshtein; start error: |start difference| of the words
 the WER alignment matches. Wall and CPU time (this process and its children), RTF = wall /
@@ -30,7 +34,7 @@ import resource
 import subprocess
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -101,17 +105,17 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def beat2(whisper: WhisperRecognizer, data_root: Path) -> tuple[list[Row], float]:
+def beat2(whisper: WhisperRecognizer, whole: WhisperRecognizer, data_root: Path) -> tuple[list[Row], float]:
     """The rows, and the peak RSS (MB) with Whisper loaded and run, before any pocketsphinx row."""
     audio = decode_audio(beat2_take(data_root, ".wav"))
     reference = read_textgrid(beat2_take(data_root, ".TextGrid"))
     x, rate, dur = audio.samples, audio.sample_rate, audio.duration
     rows = []
     heard: list[Word] = []
-    for name, recognizer in whisper_systems(whisper):
+    for name, recognizer in whisper_systems(whisper, whole):
         words, wall, cpu = timed(lambda recognizer=recognizer: recognizer.recognize(x, rate))
         rows.append(scored("beat2", name, reference, words, wall, cpu, dur))
-        heard = words if recognizer.config == whisper.config else heard
+        heard = words if recognizer is not whole and recognizer.config == whisper.config else heard
     peak = peak_rss_mb()
     text = " ".join(w.text for w in heard)
     words, wall2, cpu2 = timed(lambda: align(x, rate, text))
@@ -131,13 +135,19 @@ def beat2(whisper: WhisperRecognizer, data_root: Path) -> tuple[list[Row], float
     return rows, peak
 
 
-def whisper_systems(whisper: WhisperRecognizer) -> list[tuple[str, WhisperRecognizer]]:
-    """Greedy and beams of 3 and 5 from the one loaded model; the configured default's name ends in DEFAULT_MARK."""
+def whisper_systems(whisper: WhisperRecognizer, whole: WhisperRecognizer) -> list[tuple[str, WhisperRecognizer]]:
+    """Greedy and beams of 3 and 5 from the one loaded model, the configured default's name ending in DEFAULT_MARK;
+    then the default reading whole windows."""
     out = []
     for beam in BEAMS:
         name = f"{whisper.model_dir.name}, " + ("greedy" if beam == 1 else f"beam {beam}")
         out.append((name + (DEFAULT_MARK if beam == whisper.config.beam_size else ""), whisper.configured(beam_size=beam)))
-    return out
+    return [*out, whole_window_system(whisper, whole)]
+
+
+def whole_window_system(whisper: WhisperRecognizer, whole: WhisperRecognizer) -> tuple[str, WhisperRecognizer]:
+    beam = "greedy" if whole.config.beam_size == 1 else f"beam {whole.config.beam_size}"
+    return f"{whisper.model_dir.name}, {beam}, encoder on the whole 30 s window", whole
 
 
 def say(text: str, voice: str) -> np.ndarray:
@@ -155,14 +165,30 @@ def espeak_takes(sentences: list[str], voice: str) -> list[tuple[np.ndarray, lis
     return takes
 
 
-def espeak(whisper: WhisperRecognizer, sentences: list[str], voice: str) -> list[Row]:
+def espeak(whisper: WhisperRecognizer, whole: WhisperRecognizer, sentences: list[str], voice: str) -> list[Row]:
     takes = espeak_takes(sentences, voice)
-    audio_s = sum(len(x) for x, _ in takes) / DEFAULT_SAMPLE_RATE
-    reference = [w for _, ref in takes for w in ref]
     systems: list[tuple[str, Callable[[np.ndarray], list[Word]]]] = [
-        (name, lambda x, r=recognizer: r.recognize(x, DEFAULT_SAMPLE_RATE)) for name, recognizer in whisper_systems(whisper)
+        (name, lambda x, r=recognizer: r.recognize(x, DEFAULT_SAMPLE_RATE))
+        for name, recognizer in whisper_systems(whisper, whole)
     ]
     systems.append(("pocketsphinx", lambda x: PocketsphinxRecognizer().recognize(x, DEFAULT_SAMPLE_RATE)))
+    return scored_takes(f"espeak {voice}", takes, systems)
+
+
+def one_by_one(whisper: WhisperRecognizer, whole: WhisperRecognizer, sentences: list[str], voice: str) -> list[Row]:
+    takes = [(say(s, voice), [Word(t, 0.0, 0.0) for t in normalize_text(s)]) for s in sentences]
+    systems: list[tuple[str, Callable[[np.ndarray], list[Word]]]] = [
+        (name, lambda x, r=recognizer: r.recognize(x, DEFAULT_SAMPLE_RATE))
+        for name, recognizer in ((f"{whisper.model_dir.name}, beam {whisper.config.beam_size}{DEFAULT_MARK}", whisper),
+                                 whole_window_system(whisper, whole))
+    ]
+    return scored_takes(f"one by one {voice}", takes, systems)
+
+
+def scored_takes(part: str, takes: list[tuple[np.ndarray, list[Word]]],
+                 systems: list[tuple[str, Callable[[np.ndarray], list[Word]]]]) -> list[Row]:
+    audio_s = sum(len(x) for x, _ in takes) / DEFAULT_SAMPLE_RATE
+    reference = [w for _, ref in takes for w in ref]
     rows = []
     for name, run in systems:
         # Takes are scored one after another as one long reference: no take's words can match another's.
@@ -172,7 +198,7 @@ def espeak(whisper: WhisperRecognizer, sentences: list[str], voice: str) -> list
             words, w, c = timed(lambda x=x, run=run: run(x))
             heard += words
             wall, cpu = wall + w, cpu + c
-        row = scored(f"espeak {voice}", name, reference, heard, wall, cpu, audio_s)
+        row = scored(part, name, reference, heard, wall, cpu, audio_s)
         row.start_error_ms = None  # the sentences' word times are not known
         rows.append(row)
     return rows
@@ -193,7 +219,8 @@ def table(rows: list[Row]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--data-root", type=Path, default=default_data_root())
-    parser.add_argument("--only", nargs="*", choices=("beat2", "espeak"), default=("beat2", "espeak"))
+    parts = ("beat2", "espeak", "one-by-one")
+    parser.add_argument("--only", nargs="*", choices=parts, default=parts)
     parser.add_argument("--voices", nargs="*", default=list(VOICES))
     parser.add_argument("--sentences", type=int, default=0, help="the first N sentences only (0: all)")
     parser.add_argument("--threads", type=int, default=1, help="Whisper's CPU threads (the runtime uses one)")
@@ -203,23 +230,25 @@ def main() -> None:
 
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs; load average {os.getloadavg()[0]:.1f}")
     t0 = time.perf_counter()
-    from gesticulate.transcript.whisper import WhisperConfig
+    from gesticulate.transcript.whisper import WINDOW_FRAMES, WhisperConfig
 
     whisper = WhisperRecognizer(WhisperConfig(model_dir=args.asr_model, threads=args.threads))
+    whole = WhisperRecognizer(replace(whisper.config, encoder_min_frames=WINDOW_FRAMES))
     load_s = time.perf_counter() - t0
     report: dict[str, Any] = {"whisper_load_s": round(load_s, 2), "rows": []}
     rows: list[Row] = []
     if "beat2" in args.only:
-        beat2_rows, peak = beat2(whisper, args.data_root)
+        beat2_rows, peak = beat2(whisper, whole, args.data_root)
         rows += beat2_rows
         report["peak_rss_mb_after_whisper"] = round(peak, 1)
         print(f"beat2 done; load average {os.getloadavg()[0]:.1f}")
-    if "espeak" in args.only:
-        sentences = [s for s in SENTENCES.read_text().splitlines() if s.strip() and not s.startswith("#")]
-        sentences = sentences[: args.sentences] if args.sentences else sentences
-        for voice in args.voices:
-            rows += espeak(whisper, sentences, voice)
-            print(f"espeak {voice} ({len(sentences)} sentences) done; load average {os.getloadavg()[0]:.1f}")
+    sentences = [s for s in SENTENCES.read_text().splitlines() if s.strip() and not s.startswith("#")]
+    sentences = sentences[: args.sentences] if args.sentences else sentences
+    for part, run in (("espeak", espeak), ("one-by-one", one_by_one)):
+        if part in args.only:
+            for voice in args.voices:
+                rows += run(whisper, whole, sentences, voice)
+                print(f"{part} {voice} ({len(sentences)} sentences) done; load average {os.getloadavg()[0]:.1f}")
     print(f"\nWhisper base loaded in {load_s:.2f} s (import included); peak RSS "
           f"{report.get('peak_rss_mb_after_whisper', float('nan')):.0f} MB after the BEAT2 Whisper rows (greedy, beam)\n")
     print(table(rows))

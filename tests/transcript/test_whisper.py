@@ -11,7 +11,16 @@ from gesticulate.audio.decode import decode_audio
 from gesticulate.transcript.asr_model import AsrModelError
 from gesticulate.transcript.evaluate import score_words
 from gesticulate.transcript.textgrid import read_textgrid
-from gesticulate.transcript.whisper import WhisperConfig, WhisperRecognizer, _EncoderReuse, split_word, tidy
+from gesticulate.transcript.whisper import (
+    WINDOW_FRAMES,
+    WhisperConfig,
+    WhisperRecognizer,
+    _EncoderReuse,
+    _ShortEncoder,
+    speech_frames,
+    split_word,
+    tidy,
+)
 from gesticulate.transcript.words import Word
 from tests.transcript.speech import RATE, Speech, babble, band, inside, organ, say_in
 
@@ -93,6 +102,41 @@ def test_the_language_detection_reuses_the_first_window(whisper: WhisperRecogniz
     finally:
         reuse._encode = inner
     assert len(calls) == 1
+
+
+def test_the_encoder_reads_the_speech_and_a_tail_not_the_whole_padded_window(
+    whisper: WhisperRecognizer, speech: Speech
+) -> None:
+    seen: list[int] = []
+    short = whisper._reuse._encode
+    inner = short._encode
+    short._encode = lambda f: seen.append(f.shape[-1]) or inner(f)
+    try:
+        heard = whisper.transcribe(speech.samples, RATE)
+    finally:
+        short._encode = inner
+    frames = len(speech.samples) / RATE * 100
+    assert len(seen) == 1 and seen[0] < WINDOW_FRAMES and seen[0] <= frames + whisper.config.encoder_tail_frames + 2
+    assert score_words(truth(speech), heard.words).wer <= 0.2
+
+
+def test_a_window_is_cut_after_its_speech() -> None:
+    window = np.zeros((1, 80, WINDOW_FRAMES), np.float32)
+    assert speech_frames(window) == 0
+    window[0, 3, :401] = -0.7  # one bin is enough: padding is zero in all of them
+    assert speech_frames(window) == 401
+    lengths: list[int] = []
+    short = _ShortEncoder(lambda f: lengths.append(f.shape[-1]), tail_frames=300, min_frames=1000)
+    short(window)
+    window[0, :, :2500] = -0.7
+    short(window)
+    window[:] = -0.7
+    short(window)
+    assert lengths == [1000, 2800, WINDOW_FRAMES]  # at least the minimum, never past the window
+    window[0, 0, :901] = 0.1
+    window[0, :, 901:] = 0.0
+    short(window)
+    assert lengths[-1] == 1202  # an even length: the encoder halves the frames
 
 
 def test_encoder_reuse_matches_by_content() -> None:

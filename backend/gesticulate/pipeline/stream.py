@@ -75,13 +75,12 @@ Array = NDArray[np.float32]
 T = TypeVar("T")
 
 # The first speech chunk ends at the first pause after this time of the take: the first window (3.7 s) is drawn
-# once the words up to LOOKAHEAD_S after it are known (``frontier``). Whisper's cost is mostly its fixed 30 s
-# encoder pass (0.8 s of one core) plus ~0.02 s a word: a short first chunk is what makes the first gesture early.
+# once the words up to LOOKAHEAD_S after it are known (``frontier``). Whisper's encoder reads at least 10 s (0.12 s
+# of one core), and decoding costs ~0.02 s a word: a short first chunk is what makes the first gesture early.
 LEAD_S = 6.0
 LEAD_SLACK = 1.5  # no pause before LEAD_S * LEAD_SLACK: the first chunk is cut at its quietest frame there
 # Each later chunk spans at most RAMP times the speech before it, so the motion ahead of the page grows with every
-# chunk (recognising L seconds costs ~0.8 s + 0.07 L), and at most JOIN_S: one Whisper call reads 30 s, and
-# every call costs the encoder's pass again.
+# chunk, and at most JOIN_S: one Whisper call reads 30 s, and a longer chunk is heard with more context.
 RAMP = 2.0
 JOIN_S = 30.0
 MIN_CHUNK_S = 2.0  # no chunk shorter than this, unless the speech is

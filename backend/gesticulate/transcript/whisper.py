@@ -12,6 +12,12 @@
   dropped, not kept as faster-whisper would. No conditioning on the
   previous window's text (it carries a loop on); a streamed chunk gets the words known before
   it as its prompt instead.
+- The encoder reads a window's speech and `encoder_tail_frames` after it (at least
+  `encoder_min_frames`), not the whole 30 s window padded with silence: CTranslate2 takes any
+  length, and its cost grows faster than it. A 5 s chunk (a streamed take's first) is heard in
+  0.3-0.4 s instead of 1.4 s. The tail keeps the accuracy: with 1 s the last window of a take
+  lost words, with 5 s some words' times slipped into the sentence before; with 3 s the WERs and
+  the word times are the full window's within a few words (docs/ASR.md).
 - CTranslate2 releases the GIL while it decodes, so recognition runs in the caller's thread:
   unlike pocketsphinx, no worker processes.
 """
@@ -59,6 +65,29 @@ class WhisperConfig:
     vad_min_silence_ms: int = 2000  # shorter pauses stay inside a speech chunk (Whisper wants context)
     vad_pad_ms: int = 400
     prompt_words: int = 40  # known words given as the prompt of a streamed chunk
+    encoder_tail_frames: int = 300  # padding the encoder reads after a window's speech (10 ms frames)
+    encoder_min_frames: int = 1000  # and the least it reads: on 110 one-sentence takes, no shorter was as good
+
+
+def speech_frames(window: np.ndarray) -> int:
+    """Mel frames before a window's padding. faster-whisper pads a take's last window with zeros after normalisation:
+    log10 power -4 in every bin at once, which no audio frame has (a whole window's floor lies 8 under its loudest)."""
+    frames = window.reshape(-1, window.shape[-1])
+    heard = np.flatnonzero(np.any(frames != 0, axis=0))
+    return int(heard[-1]) + 1 if len(heard) else 0
+
+
+class _ShortEncoder:
+    """Stands in for the model's `encode`: a window cut to its speech and a tail of padding (see the header)."""
+
+    def __init__(self, encode: Callable[[np.ndarray], Any], tail_frames: int, min_frames: int) -> None:
+        self._encode = encode
+        self.tail_frames, self.min_frames = tail_frames, min_frames
+
+    def __call__(self, window: np.ndarray) -> Any:
+        keep = min(window.shape[-1], max(speech_frames(window) + self.tail_frames, self.min_frames))
+        keep += keep % 2  # the encoder's convolutions halve the frames
+        return self._encode(np.ascontiguousarray(window[..., :keep]))
 
 
 class _EncoderReuse:
@@ -101,7 +130,8 @@ class WhisperRecognizer(Recognizer):
                                        cpu_threads=config.threads, local_files_only=True)
         except (RuntimeError, ValueError, OSError) as err:  # CTranslate2's message for a damaged or foreign model.bin
             raise AsrModelError(f"cannot load the Whisper model in {folder} ({err}): {FALLBACK_HINT}") from err
-        self._reuse = _EncoderReuse(self._model.encode)
+        short = _ShortEncoder(self._model.encode, config.encoder_tail_frames, config.encoder_min_frames)
+        self._reuse = _EncoderReuse(short)
         self._model.encode = self._reuse  # faster-whisper calls self.encode for every window
         self.config = config
         self.model_dir = folder
@@ -109,7 +139,7 @@ class WhisperRecognizer(Recognizer):
     def configured(self, **changes: Any) -> WhisperRecognizer:
         """The same loaded model with other decoding settings (a beam, a fixed language): nothing is reloaded."""
         config = replace(self.config, **changes)
-        loaded = ("model_dir", "threads", "compute_type")
+        loaded = ("model_dir", "threads", "compute_type", "encoder_tail_frames", "encoder_min_frames")
         if any(getattr(config, k) != getattr(self.config, k) for k in loaded):
             raise ValueError(f"{', '.join(loaded)} are fixed when the model loads: make another WhisperRecognizer")
         other = copy.copy(self)
