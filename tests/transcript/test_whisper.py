@@ -120,6 +120,20 @@ def test_the_encoder_reads_the_speech_and_a_tail_not_the_whole_padded_window(
     assert score_words(truth(speech), heard.words).wer <= 0.2
 
 
+@needs_espeak
+def test_only_english_is_judged_on_the_short_encoding(whisper: WhisperRecognizer, speech: Speech) -> None:
+    whole: list[int] = []
+    inner = whisper._whole_encode
+    whisper._whole_encode = lambda f: whole.append(f.shape[-1]) or inner(f)
+    try:
+        english = whisper.transcribe(speech.samples, RATE)
+        assert english.language == "en" and whole == []
+        german = whisper.transcribe(say_in("Wir fahren morgen mit dem Zug nach Berlin.", "de"), RATE)
+    finally:
+        whisper._whole_encode = inner
+    assert german.language == "de" and whole == [WINDOW_FRAMES]  # read whole, then decoded from that encoding
+
+
 def test_a_window_is_cut_after_its_speech() -> None:
     window = np.zeros((1, 80, WINDOW_FRAMES), np.float32)
     assert speech_frames(window) == 0

@@ -3,8 +3,9 @@
 - Silero VAD (an ONNX file inside faster-whisper's wheel) runs first and only the speech it
   finds is decoded: audio with none (silence, noise, tones) gives no words without Whisper
   running at all, where Whisper alone invents "you" or "Thank you.".
-- The language is detected on the first 30 s window of speech, from the encoder pass that the
-  transcription needs anyway (`_EncoderReuse` hands it over: the encoder is a fifth of the time).
+- The language is detected on the first window of speech (up to 30 s), from the encoder pass
+  that the transcription needs anyway (`_EncoderReuse` hands it over); when that short pass
+  does not rank English first, again on the whole window.
   English unless another language is at least `min_language_probability` likely.
 - A beam of 3 by default (`beam_size`; 1 is greedy), one temperature fallback; a window
   whose result still fails the compression-ratio (repetition loops, as on babble) or mean
@@ -101,8 +102,8 @@ class _EncoderReuse:
         self._encode = encode
         self._primed: tuple[np.ndarray, Any] | None = None
 
-    def prime(self, features: np.ndarray) -> Any:
-        output = self._encode(features)
+    def prime(self, features: np.ndarray, encode: Callable[[np.ndarray], Any] | None = None) -> Any:
+        output = (encode or self._encode)(features)
         self._primed = (features, output)
         return output
 
@@ -130,7 +131,8 @@ class WhisperRecognizer(Recognizer):
                                        cpu_threads=config.threads, local_files_only=True)
         except (RuntimeError, ValueError, OSError) as err:  # CTranslate2's message for a damaged or foreign model.bin
             raise AsrModelError(f"cannot load the Whisper model in {folder} ({err}): {FALLBACK_HINT}") from err
-        short = _ShortEncoder(self._model.encode, config.encoder_tail_frames, config.encoder_min_frames)
+        self._whole_encode = self._model.encode
+        short = _ShortEncoder(self._whole_encode, config.encoder_tail_frames, config.encoder_min_frames)
         self._reuse = _EncoderReuse(short)
         self._model.encode = self._reuse  # faster-whisper calls self.encode for every window
         self.config = config
@@ -192,12 +194,20 @@ class WhisperRecognizer(Recognizer):
         # The first window exactly as faster-whisper's transcribe cuts it, so the reuse hits.
         features = self._model.feature_extractor(speech)
         first = pad_or_trim(features[:, : min(WINDOW_FRAMES, features.shape[-1] - 1)])
-        encoded = self._reuse.prime(first)
-        ranked = [(token[2:-2], float(p)) for token, p in self._model.model.detect_language(encoded)[0]]
+        ranked = self._ranked_languages(self._reuse.prime(first))
+        if ranked[0][0] != ENGLISH:
+            # Another language is judged on the whole window, as Whisper was trained: on the shorter encoding 2 in
+            # 100 espeak-ng English sentences came out Dutch or Latin (then dropped as guesses), and a German one
+            # too doubtful to count (0.30 against 0.67). The decoding then reads that whole encoding too.
+            ranked = self._ranked_languages(self._reuse.prime(first, encode=self._whole_encode))
         best, p_best = ranked[0]
         if best != ENGLISH and p_best >= self.config.min_language_probability:
             return best, p_best
         return ENGLISH, dict(ranked).get(ENGLISH, 0.0)
+
+
+    def _ranked_languages(self, encoded: Any) -> list[tuple[str, float]]:
+        return [(token[2:-2], float(p)) for token, p in self._model.model.detect_language(encoded)[0]]
 
 
 class _SpeechClock:
