@@ -67,7 +67,8 @@ class WhisperConfig:
     vad_pad_ms: int = 400
     prompt_words: int = 40  # known words given as the prompt of a streamed chunk
     encoder_tail_frames: int = 300  # padding the encoder reads after a window's speech (10 ms frames)
-    encoder_min_frames: int = 1000  # and the least it reads: on 110 one-sentence takes, no shorter was as good
+    # The least it reads: with no minimum, 110 one-sentence takes lost words (Scottish voice: WER 0.202 against 0.171).
+    encoder_min_frames: int = 1000
 
 
 def speech_frames(window: np.ndarray) -> int:
@@ -204,7 +205,6 @@ class WhisperRecognizer(Recognizer):
         if best != ENGLISH and p_best >= self.config.min_language_probability:
             return best, p_best
         return ENGLISH, dict(ranked).get(ENGLISH, 0.0)
-
 
     def _ranked_languages(self, encoded: Any) -> list[tuple[str, float]]:
         return [(token[2:-2], float(p)) for token, p in self._model.model.detect_language(encoded)[0]]
