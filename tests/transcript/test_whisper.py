@@ -17,9 +17,9 @@ from gesticulate.transcript.whisper import (
     WhisperRecognizer,
     _EncoderReuse,
     _ShortEncoder,
-    speech_frames,
     split_word,
     tidy,
+    unpadded_frames,
 )
 from gesticulate.transcript.words import Word
 from tests.transcript.speech import RATE, Speech, babble, band, inside, organ, say_in
@@ -136,9 +136,9 @@ def test_only_english_is_judged_on_the_short_encoding(whisper: WhisperRecognizer
 
 def test_a_window_is_cut_after_its_speech() -> None:
     window = np.zeros((1, 80, WINDOW_FRAMES), np.float32)
-    assert speech_frames(window) == 0
+    assert unpadded_frames(window) == 0
     window[0, 3, :401] = -0.7  # one bin is enough: padding is zero in all of them
-    assert speech_frames(window) == 401
+    assert unpadded_frames(window) == 401
     lengths: list[int] = []
     short = _ShortEncoder(lambda f: lengths.append(f.shape[-1]), tail_frames=300, min_frames=1000)
     short(window)

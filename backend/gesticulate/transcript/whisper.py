@@ -71,7 +71,7 @@ class WhisperConfig:
     encoder_min_frames: int = 1000
 
 
-def speech_frames(window: np.ndarray) -> int:
+def unpadded_frames(window: np.ndarray) -> int:
     """Mel frames before a window's padding. faster-whisper pads a take's last window with zeros after normalisation:
     log10 power -4 in every bin at once, which no audio frame has (a whole window's floor lies 8 under its loudest)."""
     frames = window.reshape(-1, window.shape[-1])
@@ -87,7 +87,7 @@ class _ShortEncoder:
         self.tail_frames, self.min_frames = tail_frames, min_frames
 
     def __call__(self, window: np.ndarray) -> Any:
-        keep = min(window.shape[-1], max(speech_frames(window) + self.tail_frames, self.min_frames))
+        keep = min(window.shape[-1], max(unpadded_frames(window) + self.tail_frames, self.min_frames))
         keep += keep % 2  # the encoder's convolutions halve the frames
         return self._encode(np.ascontiguousarray(window[..., :keep]))
 
