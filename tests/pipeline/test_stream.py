@@ -110,7 +110,7 @@ def test_a_unit_drawn_in_part_when_it_opens_is_joined_as_the_batch_run_joins_it(
         run.words, run.spoken, run.horizon = words, heard.words, math.inf
         run.features.wait(n)
         run.clips = list(clips)  # the run replaces a unit by its joined clip in its own list
-        run.known[:n], run.mask[:n] = known_frames(clips, n, gen.feature_dim, run.channels)
+        run.known[:n], run.mask[:n] = known_frames(clips, n, gen.feature_dim, run.channels, run.free)
         cond = run.conditions()
         opened_at: list[int] = []
         while run.can_draw(n):  # as ``advance`` runs while the page is hungry: seams joined after every window

@@ -1,2 +1,3 @@
-"""Joining retrieved units and generated motion: clips on the timeline, cross-fades (eq. 25),
-seam resampling (eq. 26), and the smoothness measures seams are held to."""
+"""Joining retrieved units and generated motion: clips on the timeline, held poses that take a share of
+the generated motion, cross-fades (eq. 25), seam resampling (eq. 26), and the smoothness measures seams
+are held to."""

@@ -28,6 +28,8 @@ class Clip:
     features: Array
     fade_in: int  # frames cross-faded at the start
     fade_out: int
+    # (len(features),) where a keyed pose holds, the share of the drawn motion it takes (``blending.holds``); None: none
+    hold: NDArray[np.float32] | None = None
 
     @property
     def stop(self) -> int:
@@ -53,10 +55,12 @@ def held_mask(clips: list[Clip], n_frames: int) -> NDArray[np.bool_]:
 
 def known_frames(
     clips: list[Clip], n_frames: int, dim: int, channels: NDArray[np.bool_] | None = None,
+    free_in_holds: NDArray[np.bool_] | None = None,
 ) -> tuple[Array, NDArray[np.bool_]]:
     """(T, D) features and the mask of the clips' cores: what generation holds fixed.
 
-    The mask is (T,) whole frames, or (T, D) with only ``channels`` (D,) held when they are given.
+    The mask is (T,) whole frames, or (T, D) with only ``channels`` (D,) held when they are given; of those,
+    ``free_in_holds`` (D,) are left to the generator on the frames where a clip's pose holds (``blending.holds``).
     """
     known = np.zeros((n_frames, dim), np.float32)
     for c in clips:
@@ -65,7 +69,15 @@ def known_frames(
     frames = held_mask(clips, n_frames)
     if channels is None:
         return known, frames
-    return known, frames[:, None] & channels[None, :]
+    mask = frames[:, None] & channels[None, :]
+    if free_in_holds is not None:
+        for c in clips:
+            if c.hold is None:
+                continue
+            at = c.start + np.flatnonzero(c.hold[: len(c.features)] > 0)
+            at = at[(at >= 0) & (at < n_frames)]
+            mask[np.ix_(at, np.flatnonzero(free_in_holds))] = False
+    return known, mask
 
 
 def adopt_generated(clips: list[Clip], generated: Array, channels: NDArray[np.bool_]) -> list[Clip]:

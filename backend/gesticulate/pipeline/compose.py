@@ -3,8 +3,10 @@
 1. Each placed unit becomes a clip of known frames (``blending.clips``); only its core is held fixed,
    and of it only the upper body: legs, hips and the root path stay the generated motion's, so a
    gesture never changes the stance (a hand-shape unit would otherwise straighten the legs).
+   Where a keyed pose holds still, its arms and head are not held either (``blending.holds``).
 2. The generator draws the whole timeline in overlapping windows, each seeded by the last
-   frames of the one before, with the clip cores inpainted as known frames.
+   frames of the one before, with the clip cores inpainted as known frames; the held poses then
+   take a share of what was drawn over them.
 
 The seams are joined afterwards, as their own stage (``blending.seams``). All of it runs on the
 generator's normalised feature vectors.
@@ -19,10 +21,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesticulate.blending.clips import Clip, adopt_generated, known_frames
+from gesticulate.blending.holds import DEFAULT_HOLDS, HoldConfig, enliven_holds, hold_channels, hold_joints, hold_weights
 from gesticulate.constants import FPS
 from gesticulate.diffusion.representation import joint_channels, upper_body_channels
 from gesticulate.diffusion.sampler import Conditions, Generator
 from gesticulate.library.store import GestureLibrary
+from gesticulate.motion.motion import resample
 from gesticulate.motion.rotations import quat_conjugate, quat_heading, quat_multiply
 from gesticulate.retrieval.inference import Placement
 from gesticulate.skeleton import canonical_skeleton
@@ -33,11 +37,17 @@ Progress = Callable[[float], None]
 
 def place_clips(
     placements: list[Placement], library: GestureLibrary, generator: Generator, n_frames: int, fade: int,
+    holds: HoldConfig | None = DEFAULT_HOLDS,
 ) -> list[Clip]:
-    """The placements as clips of normalised features, cut to the timeline, one-third points kept in their cores."""
+    """The placements as clips of normalised features, cut to the timeline, one-third points kept in their cores.
+
+    ``holds`` None: a keyed pose holds exactly still, as before ``blending.holds``.
+    """
     clips: list[Clip] = []
+    joints = hold_joints(canonical_skeleton())
     for p in placements:
-        feats = generator.encode_motion(library.motion(p.unit))
+        motion = resample(library.motion(p.unit), FPS)
+        feats = generator.encode_motion(motion)
         start = round(p.start * FPS)
         lo, hi = max(0, -start), min(len(feats), n_frames - start)
         if hi - lo < 3:
@@ -46,7 +56,9 @@ def place_clips(
         # The cross-fade must end before the one-third point, which has to show the unit itself.
         h = max(1, min(fade, len(feats) // 3 - 1))
         # A clip on the first frame still fades in: from the seed pose the timeline starts in.
-        clips.append(Clip(p, start, feats, h, h if start + len(feats) < n_frames else 0))
+        h_out = h if start + len(feats) < n_frames else 0
+        hold = None if holds is None else hold_weights(motion.rotations[lo:hi], joints, (h, len(feats) - h_out), FPS, holds)
+        clips.append(Clip(p, start, feats, h, h_out, hold))
     return clips
 
 
@@ -59,11 +71,13 @@ def generate_around(
 
     ``whole_body`` holds every channel of a unit (its own legs and root path), as before units drove the upper body only.
     """
-    channels = None if whole_body else upper_body_channels(canonical_skeleton())
-    known, mask = known_frames(clips, n_frames, generator.feature_dim, channels)
+    sk = canonical_skeleton()
+    channels = None if whole_body else upper_body_channels(sk)
+    known, mask = known_frames(clips, n_frames, generator.feature_dim, channels, hold_channels(sk))
     generated = generator.sample_features(cond, n_frames, seed, steps, rng, known, mask, progress)
     if channels is None:
         return generated, clips
+    generated, clips = enliven_holds(generator, generated, clips, sk)
     generated, clips = keep_torso_lean(generator, generated, clips)
     return generated, adopt_generated(clips, generated, channels)
 

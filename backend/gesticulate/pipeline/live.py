@@ -45,6 +45,7 @@ from gesticulate.audio.decode import DEFAULT_SAMPLE_RATE
 from gesticulate.audio.features import FEATURE_DIM, audio_features, normalize
 from gesticulate.blending.clips import Clip, adopt_generated, held_mask, known_frames
 from gesticulate.blending.crossfade import crossfade_seams, fade_weights
+from gesticulate.blending.holds import enliven_holds, hold_channels
 from gesticulate.constants import FPS
 from gesticulate.diffusion.representation import upper_body_channels
 from gesticulate.diffusion.sampler import Conditions
@@ -195,12 +196,17 @@ class LiveSession:
         self.plan = np.zeros((0, gen.feature_dim), np.float32)  # what the last window drew after its kept frames
         history = int(cfg.history_s * FPS)
         self.joined = Ring(history, (gen.feature_dim,))  # drawn, units joined, pauses not settled
+        # As the windows drew it, back to the start of the longest unit that can still be drawing (a held pose
+        # counts its turn from the drawn frame where it began to hold, ``blending.holds``).
+        longest = max((u.frames for u in self.synth.library.units), default=0)
+        self.drawn = Ring(history + longest, (gen.feature_dim,))
         self.speaking = Ring(history, (), bool)
         self.fixed = Ring(history, (), bool)
         self.root_xz: NDArray | None = None  # the ground position of the last frame sent
         self._last_final = np.zeros(gen.feature_dim, np.float32)  # the last frame sent, settled (its features)
         self.rng = np.random.default_rng(self.request.seed)
         self.channels = upper_body_channels(canonical_skeleton())
+        self.free = hold_channels(canonical_skeleton())  # of them, what a held pose leaves to the generator
         style = self.request.style
         self.embedding = self.synth.encoder.embed([style])[0] if style else None
         # Eq. 24 reads the transcript, which a live session does not have yet: the style command alone.
@@ -287,7 +293,7 @@ class LiveSession:
         base = min([lo, *(c.start for c in clips)])
         end = max([lo + w, *(c.stop for c in clips)])
         local = [replace(c, start=c.start - base) for c in clips]
-        known_all, mask_all = known_frames(local, end - base, gen.feature_dim, self.channels)
+        known_all, mask_all = known_frames(local, end - base, gen.feature_dim, self.channels, self.free)
         known = known_all[lo - base : lo - base + w].copy()
         mask = mask_all[lo - base : lo - base + w].copy()
         known[:s], mask[:s] = self.tail, True
@@ -298,11 +304,15 @@ class LiveSession:
         self.tail = win[stop - lo - s : stop - lo].copy()
         self.plan = win[stop - lo :].copy()
         timeline = np.zeros((end - base, gen.feature_dim), np.float32)
+        before = self.drawn.get(base, g)
+        timeline[g - base - len(before) : g - base] = before
         timeline[lo - base + s : lo - base + w] = win[s:]
+        self.drawn.append(win[s : s + stop - g])
         if local:
-            # As pipeline.stream joins a unit: its spine leaned over the drawn hips, its other channels the drawn
-            # ones, then the cross-fades at its ends (eq. 25).
-            leaned, turned = keep_torso_lean(gen, timeline, local)
+            # As pipeline.stream joins a unit: its held poses given their share of the drawn motion, its spine
+            # leaned over the drawn hips, its other channels the drawn ones, then the cross-fades at its ends (eq. 25).
+            lively, local = enliven_holds(gen, timeline, local, canonical_skeleton())
+            leaned, turned = keep_torso_lean(gen, lively, local)
             timeline = crossfade_seams(leaned, adopt_generated(turned, leaned, self.channels))
         fixed = held_mask(local, end - base)[g - base : stop - base]
         new = self._smoothed_edge(g, timeline[g - base : stop - base], fixed)

@@ -47,6 +47,7 @@ from gesticulate.audio.decode import DEFAULT_SAMPLE_RATE, DecodedAudio
 from gesticulate.audio.features import CHUNK_S, PAD_S, analyse_piece, normalize
 from gesticulate.blending.clips import Clip, adopt_generated, held_mask, known_frames
 from gesticulate.blending.crossfade import crossfade_seams
+from gesticulate.blending.holds import enliven_holds, hold_channels
 from gesticulate.blending.resample import Region, resample_seams, seam_regions, window_around
 from gesticulate.constants import FPS
 from gesticulate.diffusion.representation import upper_body_channels
@@ -306,6 +307,7 @@ class _Stream:
         self.rotations = np.zeros((self.n_frames, joints, 4))
         # What generation holds: the units' cores, of them the channels generate_around holds (the upper body).
         self.channels = upper_body_channels(canonical_skeleton())
+        self.free = hold_channels(canonical_skeleton())  # of them, what a held pose leaves to the generator
         self.known = np.zeros_like(self.drawn)
         self.mask = np.zeros(self.drawn.shape, bool)
         self.step = w - s
@@ -357,7 +359,7 @@ class _Stream:
         clips = place_clips(new, self.synth.library, self.synth.generator, self.n_frames, self.synth.seams.fade)
         self.clips = sorted([*self.clips, *clips], key=lambda c: c.start)
         n, dim = self.n_frames, self.synth.generator.feature_dim
-        self.known[:n], self.mask[:n] = known_frames(self.clips, n, dim, self.channels)
+        self.known[:n], self.mask[:n] = known_frames(self.clips, n, dim, self.channels, self.free)
 
     def _first_open_word(self) -> int:
         """The first word of the retrieval windows that can still place a unit in undrawn frames.
@@ -427,9 +429,10 @@ class _Stream:
     def _as_generated(self, placed: Clip, drawn: int) -> Clip | None:
         """The unit as generate_around hands it to the seams, over the frames of it drawn so far.
 
-        Its spine turned to lean as in the unit over the drawn hips (``keep_torso_lean``, also on the
-        motion of its core), then the channels not held taken from the drawn motion (``adopt_generated``).
-        Both are frame by frame, so a part of the unit gets what the whole one will; None before any is drawn.
+        Its held poses given their share of the drawn motion (``enliven_holds``), its spine turned to lean as in
+        the unit over the drawn hips (``keep_torso_lean``, also on the motion of its core), then the channels not
+        held taken from the drawn motion (``adopt_generated``). All three are frame by frame, so a part of the
+        unit gets what the whole one will; None before any is drawn.
         The motion is leaned over the whole unit's core only: a part drawn into the fade-out has no fade-out
         of its own, and the batch run cross-fades the unit out of motion it did not lean.
         """
@@ -437,7 +440,9 @@ class _Stream:
         if m <= placed.fade_in:
             return None
         part = placed if m == len(placed.features) else replace(placed, features=placed.features[:m], fade_out=0)
-        leaned, turned = keep_torso_lean(self.synth.generator, self.drawn[: self.n_frames], [part])
+        gen = self.synth.generator
+        lively, parts = enliven_holds(gen, self.drawn[: self.n_frames], [part], canonical_skeleton())
+        leaned, turned = keep_torso_lean(gen, lively, parts)
         a, b = part.core[0], min(part.core[1], placed.core[1])
         self.joined[a:b] = leaned[a:b]
         return adopt_generated(turned, leaned, self.channels)[0]
