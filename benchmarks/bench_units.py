@@ -14,7 +14,9 @@ Measures, per variant, over random layouts of library units:
   joint turns slower than the capture's 5th percentile, and slower than 5 degrees a second (frozen), beside the
   capture's and the captured (Bandai) units' own shares (and each source's units' own wrist acceleration, as the
   library holds them); and how far their poses move from the keyed ones
-  where they hold (the fastest joint's turn, the wrists' distance in the chest's frame, the fingers' largest turn).
+  where they hold (the fastest joint's turn, the wrists' distance in the chest's frame, the fingers' largest turn),
+  and the upper body's largest acceleration within 5 frames of where a held stretch begins or ends, against the
+  composed motion's own upper-body p99 (beside the same frames of the run whose poses hold still).
 """
 
 from __future__ import annotations
@@ -148,7 +150,7 @@ def main() -> None:
     variants = [(n, b, h if h is None else replace(h, share=args.share)) for n, b, h in VARIANTS]
     for name, before, holds in variants:
         wrist, lower_jump, upper_edge, keyed_speed = [], [], [], []
-        turn, wrist_dist, finger_turn = [], [], []
+        turn, wrist_dist, finger_turn, hold_edge, hold_edge_still = [], [], [], [], []
         for seed in range(args.seeds):
             motion, clips = compose(synth, cond, layout(synth, seed), seed, before, holds)
             acc = joint_accelerations(motion)
@@ -178,6 +180,12 @@ def main() -> None:
                     turn.append(d[:, life].max(axis=1))
                     finger_turn.append(d[:, fingers].max(axis=1))
                     wrist_dist.append(np.linalg.norm(pos[at] - still_pos[at], axis=-1).ravel())
+                    # Where a held stretch begins and ends the share ramps: no jump of the arms there.
+                    edges = at[np.flatnonzero(np.diff(np.concatenate([[-2], at, [10**9]])) > 1)[:-1]]
+                    ends = at[np.flatnonzero(np.diff(np.concatenate([at, [10**9]])) > 1)]
+                    for m, out in ((motion, hold_edge), (still, hold_edge_still)):  # the same frames, held still
+                        own_upper = float(np.percentile(joint_accelerations(m)[:, upper], 99))
+                        out += [peak_acceleration_near(m, [int(f)], joints=upper) / own_upper for f in (*edges, *ends)]
             if seed == 0:
                 strip[name] = (motion, clips)
         ks = np.concatenate(keyed_speed)
@@ -196,7 +204,11 @@ def main() -> None:
             row |= {"turn_from_keyed_pose_median_deg": float(np.median(t)), "turn_from_keyed_pose_max_deg": float(t.max()),
                     "wrist_from_keyed_pose_median_cm": float(np.median(wd)),
                     "wrist_from_keyed_pose_p95_cm": float(np.percentile(wd, 95)),
-                    "fingers_turn_max_deg": float(ft.max())}
+                    "fingers_turn_max_deg": float(ft.max()),
+                    "upper_body_at_hold_ends_max_x_own_p99": float(np.max(hold_edge)),
+                    "upper_body_at_hold_ends_mean_x_own_p99": float(np.mean(hold_edge)),
+                    "upper_body_at_hold_ends_max_x_own_p99_held_still": float(np.max(hold_edge_still)),
+                    "upper_body_at_hold_ends_mean_x_own_p99_held_still": float(np.mean(hold_edge_still))}
         report[name] = row
     for name, row in report.items():
         print(name)
