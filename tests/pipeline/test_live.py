@@ -164,3 +164,41 @@ def test_the_engine_runs_sessions_side_by_side_and_ends_each(synthesizer: Synthe
 def test_config_is_checked(bad: dict[str, float]) -> None:
     with pytest.raises(ValueError):
         LiveConfig(**bad)  # type: ignore[arg-type]
+
+
+def test_a_held_pose_drawn_over_several_draws_moves_within_its_cap_and_never_jumps(
+    synthesizer: Synthesizer, speech: DecodedAudio,
+) -> None:
+    """A keyed unit placed before the drawing starts: its hold spans several draws, so each draw counts the held
+    joints' turn from a frame an earlier one drew (the session's ring of drawn frames)."""
+    from gesticulate.blending.holds import MAX_TURN_DEG, hold_joints
+    from gesticulate.motion.rotations import quat_angle, quat_conjugate, quat_multiply
+    from gesticulate.pipeline.compose import place_clips
+    from gesticulate.retrieval.inference import Placement
+
+    lib, gen = synthesizer.library, synthesizer.generator
+    start = 15
+    clips = []
+    for u in sorted(lib.units, key=lambda u: u.id):  # a keyed unit with a long hold, found as the pipeline finds it
+        if u.source == "bandai" or not 2.0 < u.duration < 6.0:
+            continue
+        p = Placement(u.id, u.type, start / FPS, start / FPS + u.duration, 0, "w", 1.0)
+        clips = place_clips([p], lib, gen, 10**6, synthesizer.seams.fade)
+        if clips[0].hold is not None and np.count_nonzero(clips[0].hold > 0) >= 45:
+            break
+    (clip,) = clips
+    session = LiveSession(synthesizer, LiveRequest(save=False), LiveConfig())
+    session.clips = [clip]
+    drawn = run_session(session, speech.samples[: 7 * RATE])
+    bounds = np.cumsum([d.motion.num_frames for d in drawn])
+    at = clip.start + np.flatnonzero(clip.hold > 0)
+    assert ((bounds > at[0]) & (bounds < at[-1])).sum() >= 2, "the hold spans several draws"
+    q = np.concatenate([d.motion.rotations for d in drawn])
+    unit = lib.motion(clip.placement.unit).rotations
+    joints = hold_joints(synthesizer.library.motion(clip.placement.unit).skeleton)
+    turn = np.degrees(quat_angle(quat_multiply(quat_conjugate(unit[at - clip.start][:, joints]), q[at][:, joints])))
+    assert turn.max() <= MAX_TURN_DEG + 0.5, "the keyed pose stays the gesture's"
+    step = np.degrees(quat_angle(quat_multiply(quat_conjugate(q[:-1]), q[1:])))[:, joints].max(axis=1)
+    assert np.median(step[at[:-1]]) * FPS > 2.0, "the held pose moves"
+    inside = np.setdiff1d(at[:-1], bounds - 1)
+    assert step[np.intersect1d(at[:-1], bounds - 1)].max() <= 3 * np.percentile(step[inside], 99) + 0.05
