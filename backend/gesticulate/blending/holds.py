@@ -108,9 +108,12 @@ def enliven_holds(generator: Generator, drawn: Array, clips: list[Clip], skeleto
             continue
         idx = np.flatnonzero(c.hold[: len(c.features)] > 0)
         idx = idx[c.start + idx < len(drawn)]
+        if not len(idx):
+            done.append(c)
+            continue
         feats = c.features.copy()
         share = c.hold[idx].astype(np.float64)[:, None]
-        # Each hold run's drawn pose at its first frame (weight 0 there) is where the turn is counted from.
+        # Each held stretch counts the drawn turn from its first frame (where its share is smallest).
         first = np.array([k for k in idx if k == 0 or c.hold[k - 1] <= 0])
         run_start = first[np.searchsorted(first, idx, side="right") - 1]
         for j in hold_joints(skeleton):
