@@ -14,7 +14,8 @@ Measures, per variant, over random layouts of library units:
   joint turns slower than the capture's 5th percentile, and slower than 5 degrees a second (frozen), beside the
   capture's and the captured (Bandai) units' own shares (and each source's units' own wrist acceleration, as the
   library holds them); and how far their poses move from the keyed ones
-  where they hold (the fastest joint's turn, the wrists' distance in the chest's frame, the fingers' largest turn),
+  where they hold (the fastest joint's turn, the wrists' distance in the chest's frame, the fingers' largest turn,
+  how far the distance between two hands that touch in the keyed pose changes),
   and the upper body's largest acceleration within 5 frames of where a held stretch begins or ends, against the
   composed motion's own upper-body p99 (beside the same frames of the run whose poses hold still).
 """
@@ -48,6 +49,7 @@ from gesticulate.retrieval.inference import Placement
 SECONDS = 30
 WRISTS = ("LeftHand", "RightHand")
 FROZEN_DEG_S = 5.0
+CONTACT_CM = 12.0  # wrists this near each other in the keyed pose touch (palms together, hands clasped)
 KEYED = ("authored", "labanotation")  # the library's sources whose units are keyed, not captured
 VARIANTS = (  # name, units hold the whole body, held poses
     ("first: units hold the whole body", True, None),
@@ -111,6 +113,7 @@ def main() -> None:
     parser.add_argument("--json")
     parser.add_argument("--image", default=str(REPO_ROOT / "docs" / "images" / "units_filmstrip.png"))
     parser.add_argument("--share", type=float, default=DEFAULT_HOLDS.share, help="of the drawn motion a held pose takes")
+    parser.add_argument("--no-contact", action="store_true", help="arms whose hands touch move as the others (before)")
     parser.add_argument("--speech", help="a recording to use in place of the BEAT2 take (at least 30 s)")
     args = parser.parse_args()
     root = default_data_root()
@@ -147,10 +150,21 @@ def main() -> None:
     }
     strip: dict[str, tuple[Motion, list]] = {}
     still_runs: dict[int, Motion] = {}
-    variants = [(n, b, h if h is None else replace(h, share=args.share)) for n, b, h in VARIANTS]
+    def configured(h: HoldConfig | None) -> HoldConfig | None:
+        if h is None:
+            return None
+        h = replace(h, share=args.share)
+        return replace(h, contact_cm=0.0, free_cm=1e-9) if args.no_contact else h
+
+    variants = [(n, b, configured(h)) for n, b, h in VARIANTS]
     for name, before, holds in variants:
         wrist, lower_jump, upper_edge, keyed_speed = [], [], [], []
-        turn, wrist_dist, finger_turn, hold_edge, hold_edge_still = [], [], [], [], []
+        turn: list[np.ndarray] = []
+        wrist_dist: list[np.ndarray] = []
+        finger_turn: list[np.ndarray] = []
+        contact: list[np.ndarray] = []
+        hold_edge: list[float] = []
+        hold_edge_still: list[float] = []
         for seed in range(args.seeds):
             motion, clips = compose(synth, cond, layout(synth, seed), seed, before, holds)
             acc = joint_accelerations(motion)
@@ -175,11 +189,14 @@ def main() -> None:
                 for c in clips:
                     if c.hold is None or synth.library.get(c.placement.unit).source not in KEYED:
                         continue
-                    at = c.start + np.flatnonzero(c.hold > 0)  # the frames a pose holds: where the two runs differ
+                    at = c.start + np.flatnonzero(np.any(c.hold > 0, axis=1))  # where a pose holds: the runs differ
                     d = np.degrees(quat_angle(quat_multiply(quat_conjugate(still.rotations[at]), motion.rotations[at])))
                     turn.append(d[:, life].max(axis=1))
                     finger_turn.append(d[:, fingers].max(axis=1))
                     wrist_dist.append(np.linalg.norm(pos[at] - still_pos[at], axis=-1).ravel())
+                    # Hands that touch in the keyed pose (palms together): how far their distance changes.
+                    apart, apart_still = (np.linalg.norm(p[at, 0] - p[at, 1], axis=-1) for p in (pos, still_pos))
+                    contact.append(np.abs(apart - apart_still)[apart_still < CONTACT_CM])
                     # Where a held stretch begins and ends the share ramps: no jump of the arms there.
                     edges = at[np.flatnonzero(np.diff(np.concatenate([[-2], at, [10**9]])) > 1)[:-1]]
                     ends = at[np.flatnonzero(np.diff(np.concatenate([at, [10**9]])) > 1)]
@@ -207,6 +224,8 @@ def main() -> None:
                     "fingers_turn_max_deg": float(ft.max()),
                     "upper_body_at_hold_ends_max_x_own_p99": float(np.max(hold_edge)),
                     "upper_body_at_hold_ends_mean_x_own_p99": float(np.mean(hold_edge)),
+                    "hands_in_contact_distance_change_median_cm": float(np.median(np.concatenate(contact))),
+                    "hands_in_contact_distance_change_p95_cm": float(np.percentile(np.concatenate(contact), 95)),
                     "upper_body_at_hold_ends_max_x_own_p99_held_still": float(np.max(hold_edge_still)),
                     "upper_body_at_hold_ends_mean_x_own_p99_held_still": float(np.mean(hold_edge_still))}
         report[name] = row

@@ -6,6 +6,7 @@ import pytest
 from gesticulate.blending.clips import Clip, known_frames
 from gesticulate.blending.holds import (
     DEFAULT_HOLDS,
+    HOLD_JOINTS,
     MAX_TURN_DEG,
     enliven_holds,
     hold_channels,
@@ -29,12 +30,12 @@ def generator() -> Generator:
     return Generator.load()
 
 
-def _raise_hold_lower() -> Motion:
-    """Rest, raise the right hand over 0.6 s, hold it 2 s, lower it over 0.6 s: a keyed unit, 3.4 s."""
+def _raise_hold_lower(arms: dict[str, ArmTarget] | None = None) -> Motion:
+    """Rest, raise the right hand (or ``arms``) over 0.6 s, hold 2 s, lower over 0.6 s: a keyed unit, 3.4 s."""
     sk = canonical_skeleton()
     poser = Poser(sk)
     rest = poser.rotations(KeyPose())
-    up = poser.rotations(KeyPose(arms={"Right": ArmTarget(wrist=(-20.0, 135.0, 30.0))}))
+    up = poser.rotations(KeyPose(arms=arms or {"Right": ArmTarget(wrist=(-20.0, 135.0, 30.0))}))
     keys = [Key(0.0, rest, 0.0), Key(0.2, rest, 0.2), Key(0.8, up, 0.6), Key(2.8, up, 0.0), Key(3.4, rest, 0.6)]
     return keys_to_motion(sk, keys)
 
@@ -46,9 +47,11 @@ def _clip(features: np.ndarray, start: int, hold: np.ndarray | None, fade: int =
 
 def test_a_keyed_hold_is_found_and_its_moves_are_not() -> None:
     motion = _raise_hold_lower()
-    sk = motion.skeleton
     n = motion.num_frames
-    w = hold_weights(motion.rotations, hold_joints(sk), (8, n - 8), FPS)
+    weights = hold_weights(motion, (8, n - 8))
+    assert weights.shape == (n, len(HOLD_JOINTS))
+    np.testing.assert_allclose(weights, weights[:, :1].repeat(len(HOLD_JOINTS), 1))  # no hand touches anything
+    w = weights[:, 0]
     hold = slice(round(1.3 * FPS), round(2.3 * FPS))  # the middle of the 2 s hold
     assert np.all(w[hold] > 0.9 * DEFAULT_HOLDS.share), "the middle of the hold takes the full share"
     assert w.max() <= DEFAULT_HOLDS.share + 1e-6
@@ -58,16 +61,26 @@ def test_a_keyed_hold_is_found_and_its_moves_are_not() -> None:
 
 
 def test_captured_motion_is_never_held() -> None:
-    sk = canonical_skeleton()
-    motion = smooth_motion(sk, frames=300, amplitude=0.6)
-    assert not np.any(hold_weights(motion.rotations, hold_joints(sk), (0, 300), FPS))
+    motion = smooth_motion(canonical_skeleton(), frames=300, amplitude=0.6)
+    assert not np.any(hold_weights(motion, (0, 300)))
+
+
+def test_an_arm_whose_hand_touches_the_other_holds_still_while_the_head_moves() -> None:
+    palms = {"Right": ArmTarget(wrist=(-1.5, 120.0, 32.0)), "Left": ArmTarget(wrist=(1.5, 120.0, 32.0))}
+    motion = _raise_hold_lower(palms)
+    weights = hold_weights(motion, (8, motion.num_frames - 8))
+    hold = slice(round(1.3 * FPS), round(2.3 * FPS))
+    head = HOLD_JOINTS.index("Head")
+    arms = [i for i, name in enumerate(HOLD_JOINTS) if name.endswith(("Shoulder", "Arm", "Hand"))]
+    assert np.all(weights[hold, head] > 0.9 * DEFAULT_HOLDS.share)
+    np.testing.assert_array_equal(weights[hold][:, arms], 0.0)
 
 
 def test_known_frames_leave_the_held_joints_to_the_generator_only_where_a_pose_holds(generator: Generator) -> None:
     sk = canonical_skeleton()
     dim = generator.feature_dim
-    hold = np.zeros(40, np.float32)
-    hold[15:25] = 0.2
+    hold = np.zeros((40, len(HOLD_JOINTS)), np.float32)
+    hold[15:25, 1] = 0.2  # the head only: the channels of every held joint are freed on those frames
     clip = _clip(np.zeros((40, dim), np.float32), 10, hold)
     upper, free = upper_body_channels(sk), hold_channels(sk)
     _, mask = known_frames([clip], 80, dim, upper, free)
@@ -84,7 +97,8 @@ def test_a_held_pose_takes_a_capped_share_of_the_drawn_turn_and_keeps_its_finger
     motion = _raise_hold_lower()
     feats = generator.encode_motion(motion)
     n = len(feats)
-    w = hold_weights(motion.rotations, hold_joints(sk), (8, n - 8), FPS)
+    weights = hold_weights(motion, (8, n - 8))
+    w = weights[:, HOLD_JOINTS.index("RightArm")]
     start = 20
     timeline = np.zeros((start + n + 20, generator.feature_dim), np.float32)
     timeline[start : start + n] = feats
@@ -93,7 +107,7 @@ def test_a_held_pose_takes_a_capped_share_of_the_drawn_turn_and_keeps_its_finger
     angle = np.radians(np.linspace(0.0, 60.0, n))[:, None]
     drawn_q = quat_multiply(generator.joint_rotation(feats, arm), axis_angle_to_quat(angle * np.array([0.0, 0.0, 1.0])))
     timeline[start : start + n] = generator.with_joint_rotation(feats, arm, drawn_q)
-    out, (clip,) = enliven_holds(generator, timeline, [_clip(feats, start, w)], sk)
+    out, (clip,) = enliven_holds(generator, timeline, [_clip(feats, start, weights)], sk)
 
     turn = np.degrees(quat_angle(quat_multiply(quat_conjugate(generator.joint_rotation(feats, arm)),
                                                generator.joint_rotation(clip.features, arm))))

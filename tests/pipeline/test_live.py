@@ -171,7 +171,7 @@ def test_a_held_pose_drawn_over_several_draws_moves_within_its_cap_and_never_jum
 ) -> None:
     """A keyed unit placed before the drawing starts: its hold spans several draws, so each draw counts the held
     joints' turn from a frame an earlier one drew (the session's ring of drawn frames)."""
-    from gesticulate.blending.holds import MAX_TURN_DEG, hold_joints
+    from gesticulate.blending.holds import HOLD_JOINTS, MAX_TURN_DEG, hold_joints
     from gesticulate.motion.rotations import quat_angle, quat_conjugate, quat_multiply
     from gesticulate.pipeline.compose import place_clips
     from gesticulate.retrieval.inference import Placement
@@ -184,14 +184,15 @@ def test_a_held_pose_drawn_over_several_draws_moves_within_its_cap_and_never_jum
             continue
         p = Placement(u.id, u.type, start / FPS, start / FPS + u.duration, 0, "w", 1.0)
         clips = place_clips([p], lib, gen, 10**6, synthesizer.seams.fade)
-        if clips[0].hold is not None and np.count_nonzero(clips[0].hold > 0) >= 45:
+        hold = clips[0].hold
+        if hold is not None and np.count_nonzero(hold[:, HOLD_JOINTS.index("RightArm")] > 0) >= 45:  # an arm holds
             break
     (clip,) = clips
     session = LiveSession(synthesizer, LiveRequest(save=False), LiveConfig())
     session.clips = [clip]
     drawn = run_session(session, speech.samples[: 7 * RATE])
     bounds = np.cumsum([d.motion.num_frames for d in drawn])
-    at = clip.start + np.flatnonzero(clip.hold > 0)
+    at = clip.start + np.flatnonzero(np.any(clip.hold > 0, axis=1))
     assert ((bounds > at[0]) & (bounds < at[-1])).sum() >= 2, "the hold spans several draws"
     q = np.concatenate([d.motion.rotations for d in drawn])
     unit = lib.motion(clip.placement.unit).rotations

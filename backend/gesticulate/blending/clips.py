@@ -28,7 +28,8 @@ class Clip:
     features: Array
     fade_in: int  # frames cross-faded at the start
     fade_out: int
-    # (len(features),) where a keyed pose holds, the share of the drawn motion it takes (``blending.holds``); None: none
+    # (len(features), held joints): where a keyed pose holds, the share of the drawn motion each of its arm and head
+    # joints takes (``blending.holds``); None: it holds nothing
     hold: NDArray[np.float32] | None = None
 
     @property
@@ -74,7 +75,7 @@ def known_frames(
         for c in clips:
             if c.hold is None:
                 continue
-            at = c.start + np.flatnonzero(c.hold[: len(c.features)] > 0)
+            at = c.start + np.flatnonzero(np.any(c.hold[: len(c.features)] > 0, axis=1))
             at = at[(at >= 0) & (at < n_frames)]
             mask[np.ix_(at, np.flatnonzero(free_in_holds))] = False
     return known, mask

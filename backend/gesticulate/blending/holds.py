@@ -6,7 +6,8 @@ moves end: 32-37 % of their frames turn no joint faster than 5 degrees a second,
 captured units do so in 1 % of theirs. So on those frames the generator draws the arms, hands and head freely
 (inpainting leaves those channels open; the fingers and the spine stay the unit's) and the unit's pose turns by
 a share of what the drawn joints turned since the stretch began, softly capped: the hands stay where the
-gesture put them, and drift and beat with the speech as the motion around them does. The moves themselves stay
+gesture put them, and drift and beat with the speech as the motion around them does. An arm whose hand touches
+the other hand or the head, neck or chest holds still (a turn would part palms held together). The moves stay
 as keyed: drawing those by the generator was measured worse (the README's units paragraph). All of it is frame
 by frame, given the drawn frames before, so a streamed part of a unit gets what the whole unit does.
 """
@@ -21,6 +22,7 @@ from numpy.typing import NDArray
 from gesticulate.blending.clips import Clip
 from gesticulate.diffusion.representation import feature_dim, joint_channels
 from gesticulate.diffusion.sampler import Generator
+from gesticulate.motion.motion import Motion
 from gesticulate.motion.rotations import axis_angle_to_quat, quat_angle, quat_conjugate, quat_multiply, quat_to_axis_angle
 from gesticulate.skeleton import Skeleton
 
@@ -30,6 +32,8 @@ Array = NDArray[np.float32]
 # over the generated hips is set by ``pipeline.compose.keep_torso_lean``).
 HOLD_JOINTS = ("Neck", "Head", "LeftShoulder", "RightShoulder", "LeftArm", "RightArm", "LeftForeArm", "RightForeArm",
                "LeftHand", "RightHand")
+ARM_JOINTS = ("Shoulder", "Arm", "ForeArm", "Hand")  # of one side, after "Left" or "Right"
+CONTACT_JOINTS = ("Head", "Neck", "Spine2")  # what a wrist may touch, besides the other wrist
 
 
 @dataclass(frozen=True)
@@ -41,6 +45,10 @@ class HoldConfig:
     min_frames: int = 10  # shorter held stretches are left as they are
     ramp_frames: int = 8  # the share rises from 0 and falls back to 0 over this many frames at a stretch's ends
     share: float = 0.45  # of the generator's turn since the stretch began, where it holds fully
+    # An arm whose wrist is this near the other wrist, the head, the neck or the chest in the keyed pose holds still
+    # (palms together, a hand at the chin: contact the turn would break), and moves fully from ``free_cm`` on.
+    contact_cm: float = 4.0
+    free_cm: float = 15.0
 
 
 DEFAULT_HOLDS = HoldConfig()
@@ -60,20 +68,21 @@ def hold_channels(skeleton: Skeleton) -> NDArray[np.bool_]:
     return mask
 
 
-def hold_weights(rotations: NDArray, joints: list[int], span: tuple[int, int], fps: float,
-                 config: HoldConfig = DEFAULT_HOLDS) -> Array:
-    """(T,) the share of the drawn motion's turn each frame of a unit takes, in [0, ``config.share``]: 0 where it moves.
+def hold_weights(motion: Motion, span: tuple[int, int], config: HoldConfig = DEFAULT_HOLDS) -> Array:
+    """(T, len(HOLD_JOINTS)) the share of the drawn motion's turn each frame and held joint of a unit takes, in
+    [0, ``config.share``]: 0 where the unit moves, and for an arm where its wrist touches the body or the other hand.
 
-    ``rotations`` (T, J, 4) the unit's local rotations; ``span`` the frames that may hold (the clip's core:
-    its cross-faded ends must show the unit itself).
+    ``motion`` the unit; ``span`` the frames that may hold (the clip's core: its cross-faded ends must show the
+    unit itself).
     """
-    r = np.asarray(rotations, np.float64)[:, joints]
+    sk = motion.skeleton
+    r = np.asarray(motion.rotations, np.float64)[:, hold_joints(sk)]
     n = len(r)
-    w = np.zeros(n, np.float32)
+    w = np.zeros(n, np.float64)
     lo, hi = max(span[0], 0), min(span[1], n)
     if hi - lo < config.min_frames:
-        return w
-    step = np.degrees(quat_angle(quat_multiply(quat_conjugate(r[:-1]), r[1:]))).max(axis=1) * fps
+        return np.zeros((n, len(HOLD_JOINTS)), np.float32)
+    step = np.degrees(quat_angle(quat_multiply(quat_conjugate(r[:-1]), r[1:]))).max(axis=1) * motion.fps
     speed = np.maximum(np.concatenate([step[:1], step]), np.concatenate([step, step[-1:]]))  # either side of a frame
     calm = np.clip((config.moving_deg_s - speed) / (config.moving_deg_s - config.slow_deg_s), 0.0, 1.0)
     calm[:lo] = 0.0
@@ -89,7 +98,17 @@ def hold_weights(rotations: NDArray, joints: list[int], span: tuple[int, int], f
         w[a:b] = calm[a:b] * rise * rise * (3.0 - 2.0 * rise)  # smoothstep: no kink where a stretch begins or ends
     # The calm measure itself changes with the unit's speed; smoothed so that the share never steps.
     kernel = np.hanning(2 * config.ramp_frames + 3)[1:-1]
-    return (np.convolve(w, kernel / kernel.sum(), mode="same") * (w > 0) * config.share).astype(np.float32)
+    w = np.convolve(w, kernel / kernel.sum(), mode="same") * (w > 0) * config.share
+    out = np.repeat(w[:, None], len(HOLD_JOINTS), axis=1)
+    pos = motion.positions()
+    for side, other in (("Left", "Right"), ("Right", "Left")):
+        wrist = pos[:, sk.index(f"{side}Hand")]
+        near = [pos[:, sk.index(f"{other}Hand")], *(pos[:, sk.index(j)] for j in CONTACT_JOINTS)]
+        d = np.min([np.linalg.norm(wrist - q, axis=-1) for q in near], axis=0)
+        free = np.clip((d - config.contact_cm) / (config.free_cm - config.contact_cm), 0.0, 1.0)
+        for j in ARM_JOINTS:
+            out[:, HOLD_JOINTS.index(f"{side}{j}")] *= free * free * (3.0 - 2.0 * free)
+    return out.astype(np.float32)
 
 
 def enliven_holds(generator: Generator, drawn: Array, clips: list[Clip], skeleton: Skeleton) -> tuple[Array, list[Clip]]:
@@ -106,17 +125,17 @@ def enliven_holds(generator: Generator, drawn: Array, clips: list[Clip], skeleto
         if c.hold is None or not np.any(c.hold[: len(c.features)] > 0):
             done.append(c)
             continue
-        idx = np.flatnonzero(c.hold[: len(c.features)] > 0)
+        idx = np.flatnonzero(np.any(c.hold[: len(c.features)] > 0, axis=1))
         idx = idx[c.start + idx < len(drawn)]
         if not len(idx):
             done.append(c)
             continue
         feats = c.features.copy()
-        share = c.hold[idx].astype(np.float64)[:, None]
         # Each held stretch counts the drawn turn from its first frame (where its share is smallest).
-        first = np.array([k for k in idx if k == 0 or c.hold[k - 1] <= 0])
+        first = np.array([k for k in idx if k == 0 or not np.any(c.hold[k - 1] > 0)])
         run_start = first[np.searchsorted(first, idx, side="right") - 1]
-        for j in hold_joints(skeleton):
+        for col, j in enumerate(hold_joints(skeleton)):
+            share = c.hold[idx, col].astype(np.float64)[:, None]
             held = generator.joint_rotation(feats[idx], j)
             drawn_j = generator.joint_rotation(drawn[c.start + idx], j)
             ref = generator.joint_rotation(drawn[c.start + run_start], j)

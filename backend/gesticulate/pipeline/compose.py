@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gesticulate.blending.clips import Clip, adopt_generated, known_frames
-from gesticulate.blending.holds import DEFAULT_HOLDS, HoldConfig, enliven_holds, hold_channels, hold_joints, hold_weights
+from gesticulate.blending.holds import DEFAULT_HOLDS, HoldConfig, enliven_holds, hold_channels, hold_weights
 from gesticulate.constants import FPS
 from gesticulate.diffusion.representation import joint_channels, upper_body_channels
 from gesticulate.diffusion.sampler import Conditions, Generator
@@ -44,7 +44,6 @@ def place_clips(
     ``holds`` None: a keyed pose holds exactly still, as before ``blending.holds``.
     """
     clips: list[Clip] = []
-    joints = hold_joints(canonical_skeleton())
     for p in placements:
         motion = resample(library.motion(p.unit), FPS)
         feats = generator.encode_motion(motion)
@@ -57,7 +56,7 @@ def place_clips(
         h = max(1, min(fade, len(feats) // 3 - 1))
         # A clip on the first frame still fades in: from the seed pose the timeline starts in.
         h_out = h if start + len(feats) < n_frames else 0
-        hold = None if holds is None else hold_weights(motion.rotations[lo:hi], joints, (h, len(feats) - h_out), FPS, holds)
+        hold = None if holds is None else hold_weights(motion.slice(lo, hi), (h, len(feats) - h_out), holds)
         clips.append(Clip(p, start, feats, h, h_out, hold))
     return clips
 
