@@ -117,7 +117,7 @@ def enliven_holds(generator: Generator, drawn: Array, clips: list[Clip], skeleto
     ``drawn`` (T, D) is what the generator drew (the held joints free where a pose holds); frames of a clip not
     yet drawn (a streamed part) are left as they are.
     """
-    out = drawn.copy()
+    out = drawn  # copied before the first change: most clips hold nothing, and a stream asks once per seam
     done: list[Clip] = []
     cap = np.radians(MAX_TURN_DEG)
     channels = np.flatnonzero(hold_channels(skeleton))
@@ -144,6 +144,8 @@ def enliven_holds(generator: Generator, drawn: Array, clips: list[Clip], skeleto
             soft = cap * np.tanh(share * angle / cap)
             moved = quat_multiply(held, axis_angle_to_quat(turn / np.maximum(angle, 1e-9) * soft))
             feats[idx] = generator.with_joint_rotation(feats[idx], j, moved)
+        if out is drawn:
+            out = drawn.copy()
         out[np.ix_(c.start + idx, channels)] = feats[np.ix_(idx, channels)]
         done.append(replace(c, features=feats))
     return out, done
