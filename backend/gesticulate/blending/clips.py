@@ -41,6 +41,13 @@ class Clip:
         return self.start + self.fade_in, self.stop - self.fade_out
 
     @property
+    def holding(self) -> NDArray[np.int64]:
+        """Frames of the clip (0 is its first) where its pose holds (``blending.holds``)."""
+        if self.hold is None:
+            return np.zeros(0, np.int64)
+        return np.flatnonzero(np.any(self.hold[: len(self.features)] > 0, axis=1))
+
+    @property
     def third(self) -> int:
         """Timeline frame of the unit's one-third point (the placement's anchor on its word)."""
         return self.start + len(self.features) // 3
@@ -73,9 +80,7 @@ def known_frames(
     mask = frames[:, None] & channels[None, :]
     if free_in_holds is not None:
         for c in clips:
-            if c.hold is None:
-                continue
-            at = c.start + np.flatnonzero(np.any(c.hold[: len(c.features)] > 0, axis=1))
+            at = c.start + c.holding
             at = at[(at >= 0) & (at < n_frames)]
             mask[np.ix_(at, np.flatnonzero(free_in_holds))] = False
     return known, mask

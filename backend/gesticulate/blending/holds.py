@@ -99,6 +99,8 @@ def hold_weights(motion: Motion, span: tuple[int, int], config: HoldConfig = DEF
     # The calm measure itself changes with the unit's speed; smoothed so that the share never steps.
     kernel = np.hanning(2 * config.ramp_frames + 3)[1:-1]
     w = np.convolve(w, kernel / kernel.sum(), mode="same") * (w > 0) * config.share
+    if not w.any():  # most captured units: no contact to look for
+        return np.zeros((n, len(HOLD_JOINTS)), np.float32)
     out = np.repeat(w[:, None], len(HOLD_JOINTS), axis=1)
     pos = motion.positions()
     for side, other in (("Left", "Right"), ("Right", "Left")):
@@ -122,17 +124,14 @@ def enliven_holds(generator: Generator, drawn: Array, clips: list[Clip], skeleto
     cap = np.radians(MAX_TURN_DEG)
     channels = np.flatnonzero(hold_channels(skeleton))
     for c in clips:
-        if c.hold is None or not np.any(c.hold[: len(c.features)] > 0):
-            done.append(c)
-            continue
-        idx = np.flatnonzero(np.any(c.hold[: len(c.features)] > 0, axis=1))
+        idx = c.holding
         idx = idx[c.start + idx < len(drawn)]
-        if not len(idx):
+        if c.hold is None or not len(idx):
             done.append(c)
             continue
         feats = c.features.copy()
         # Each held stretch counts the drawn turn from its first frame (where its share is smallest).
-        first = np.array([k for k in idx if k == 0 or not np.any(c.hold[k - 1] > 0)])
+        first = idx[np.diff(idx, prepend=-2) > 1]
         run_start = first[np.searchsorted(first, idx, side="right") - 1]
         for col, j in enumerate(hold_joints(skeleton)):
             share = c.hold[idx, col].astype(np.float64)[:, None]

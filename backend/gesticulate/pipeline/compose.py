@@ -57,6 +57,8 @@ def place_clips(
         # A clip on the first frame still fades in: from the seed pose the timeline starts in.
         h_out = h if start + len(feats) < n_frames else 0
         hold = None if holds is None else hold_weights(motion.slice(lo, hi), (h, len(feats) - h_out), holds)
+        if hold is not None and not hold.any():
+            hold = None  # the unit never holds still: nothing to free or to turn
         clips.append(Clip(p, start, feats, h, h_out, hold))
     return clips
 
