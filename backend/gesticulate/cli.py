@@ -179,20 +179,22 @@ def _cmd_train_eval_nets(args: argparse.Namespace) -> int:
 
 
 def _cmd_train_retrieval(args: argparse.Namespace) -> int:
-    from gesticulate.retrieval.cli_commands import train_all
+    from gesticulate.retrieval.cli_commands import RUNS_DIR, train_all
     from gesticulate.retrieval.config import ABLATIONS
 
     ablations = [] if args.no_ablations else ["full_short", *ABLATIONS]
     done = train_all(args.minutes, args.steps, args.ablation_minutes, args.ablation_steps, ablations, threads=args.threads,
-                     ablation_width=args.ablation_width)
+                     ablation_width=args.ablation_width, seed=args.seed, runs=Path(args.runs) if args.runs else RUNS_DIR,
+                     out=Path(args.out) if args.out else None, frame_context=args.frame_context)
     print(json.dumps(done))
     return 0
 
 
 def _cmd_eval_retrieval(args: argparse.Namespace) -> int:
-    from gesticulate.retrieval.cli_commands import eval_all, format_tables
+    from gesticulate.retrieval.cli_commands import RUNS_DIR, eval_all, format_tables
 
-    report = eval_all(asr_items=args.asr)
+    report = eval_all(asr_items=args.asr, model_dir=Path(args.model) if args.model else None,
+                      runs=Path(args.runs) if args.runs else RUNS_DIR)
     print(format_tables(report))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
@@ -202,7 +204,7 @@ def _cmd_eval_retrieval(args: argparse.Namespace) -> int:
 def _cmd_eval_semantic(args: argparse.Namespace) -> int:
     from gesticulate.retrieval.cli_commands import eval_semantic
 
-    report = eval_semantic(Path(args.data_root), words_from=args.words)
+    report = eval_semantic(Path(args.data_root), words_from=args.words, model_dir=Path(args.model) if args.model else None)
     print(json.dumps({k: v for k, v in report.items() if k not in ("placed", "labelled")}, indent=1))
     if args.json:
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
@@ -355,6 +357,11 @@ def _add_train(sub: Subparsers) -> None:
     ret.add_argument("--no-ablations", action="store_true")
     # One thread: on a loaded shared CPU two torch threads made a step ~7x slower.
     ret.add_argument("--threads", type=int, default=1)
+    ret.add_argument("--seed", type=int, default=0)
+    ret.add_argument("--frame-context", type=float, default=None,
+                     help="how often the frame level reads a clip inside other clips' speech (default: the config's)")
+    ret.add_argument("--runs", help="folder of the run folders (default: build/retrieval/runs)")
+    ret.add_argument("--out", help="model folder to export the full model to (default: models/retrieval)")
     ret.set_defaults(func=_cmd_train_retrieval)
 
 
@@ -373,13 +380,16 @@ def _add_eval(sub: Subparsers) -> None:
     ev.set_defaults(func=_cmd_eval_generator)
     evr = eval_cmd.add_parser("retrieval", help="the paper's retrieval tables (1 and 5) on the held-out split")
     evr.add_argument("--json", help="also write the figures to this JSON file")
-    evr.add_argument("--asr", type=int, default=0, help="first transcribe this many held-out queries with pocketsphinx")
+    evr.add_argument("--asr", type=int, default=0, help="first transcribe this many held-out queries with the recogniser")
+    evr.add_argument("--model", help="model folder (default: models/retrieval)")
+    evr.add_argument("--runs", help="folder of the ablations' runs (default: build/retrieval/runs)")
     evr.set_defaults(func=_cmd_eval_retrieval)
     evm = eval_cmd.add_parser("semantic", help="the BEAT2 take: labelled words against the retriever's placements")
     evm.add_argument("--data-root", default=str(default_data_root()))
     evm.add_argument("--words", choices=("recognised", "aligned"), default="recognised",
                      help="the recogniser's words (default) or the take's TextGrid alignment")
     evm.add_argument("--json", help="also write the figures (and every placement) to this JSON file")
+    evm.add_argument("--model", help="retrieval model folder (default: models/retrieval)")
     evm.set_defaults(func=_cmd_eval_semantic)
     evs = eval_cmd.add_parser("synthesis", help="are retrieved gestures placed on their words? (novel sentences, unseen voice)")
     evs.add_argument("--json", help="also write the figures to this JSON file")

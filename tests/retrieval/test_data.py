@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import numpy as np
 
 from gesticulate.constants import FPS
@@ -6,6 +8,7 @@ from gesticulate.retrieval.augment import add_noise, pitch_shift, reverb, stretc
 from gesticulate.retrieval.data import NULL, TEST_VOICE, TRAIN_VOICES, Item, RetrievalData, make_items, spread_words
 from gesticulate.retrieval.inference import KeywordIndex
 from gesticulate.text.frames import frame_word_vectors
+from gesticulate.transcript.words import Word
 
 
 def test_split_holds_out_sentences_and_voice_per_type_and_for_neutral_speech() -> None:
@@ -96,3 +99,29 @@ def test_a_clip_pairs_with_a_unit_of_its_type_near_its_length() -> None:
     assert {pair_unit(data, 0, rng) for _ in range(50)} == {0, 1, 2}  # all A units (PAIR_CHOICES >= 3)
     assert pair_unit(data, 1, rng) == 3 and pair_unit(data, 2, rng) == -1
     assert data.label(2) == len(data.types) and data.label(1) == 1
+
+
+def test_a_clip_in_context_has_other_speech_around_it_and_its_frames_where_it_lies() -> None:
+    from gesticulate.retrieval.augment import AugmentConfig
+    from gesticulate.retrieval.batches import MotionStats, make_batch
+
+    aug = AugmentConfig(p_speed=0, p_pitch=0, p_noise=0, p_reverb=0, sentence_noise=0, word_noise=0, word_drop=0,
+                        p_context=1.0, context_s=2.0)
+    data = _toy(["A"], [90], ["A", NULL])
+    data.audio[:] = [np.full((90, 44), 1.0, np.float16), np.full((100, 44), 2.0, np.float16)]
+    data.words[1] = [Word("early", 0.1, 0.5), Word("late", 2.8, 3.2)]
+    data.word_vecs[1] = np.stack([np.full(384, 5.0), np.full(384, 6.0)])
+    data.type_keywords[0] = ("early",)
+    keywords = KeywordIndex(data.type_keywords)
+    stats = MotionStats.of(data.motion)
+    alone = make_batch(data, [0], stats, keywords, np.random.default_rng(0), replace(aug, p_context=0.0), None,
+                       context_pool=[1])
+    assert alone.offset is None and alone.audio.shape[1] == 90 and not alone.keywords.any()
+    b = make_batch(data, [0], stats, keywords, np.random.default_rng(0), aug, None, context_pool=[1])
+    assert b.offset is not None and b.speech_valid is not None
+    # 2 s (60 frames) of the other clip's end before, 60 frames of its start after; the motion is the clip's own.
+    assert int(b.offset[0]) == 60 and b.audio.shape[1] == 210 and b.motion.shape[1] == 90 and b.speech_valid.all()
+    assert len(np.unique(b.audio[0, 60:150, 0])) == 1 and b.audio[0, 59, 0] != b.audio[0, 60, 0] != b.audio[0, 150, 0]
+    # "late" (2.8 s in its clip, whose first 40 frames are cut) at 1.47 s; "early" only after the clip, at 5.1 s
+    assert np.allclose(b.text[0, 45], 6.0) and np.allclose(b.text[0, 155], 5.0) and not np.any(b.text[0, :40] == 5.0)
+    assert b.keywords[0, 0] == 1.0  # the context's words are heard, as in running speech

@@ -1,8 +1,14 @@
-"""The gesture / no-gesture margin: chosen so that neutral sentences count as much as gesture ones."""
+"""The gesture / no-gesture margin (neutral sentences count as much as gesture ones) and the transcripts' cache."""
+
+from pathlib import Path
+from types import SimpleNamespace
+from typing import cast
 
 import numpy as np
 
-from gesticulate.retrieval.evaluate import gesture_decision
+from gesticulate.retrieval.data import Item, RetrievalData
+from gesticulate.retrieval.evaluate import gesture_decision, load_transcripts, save_transcripts
+from gesticulate.transcript.words import Word
 
 
 def test_margin_weighs_neutral_sentences_as_much_as_gesture_ones() -> None:
@@ -20,3 +26,16 @@ def test_margin_weighs_neutral_sentences_as_much_as_gesture_ones() -> None:
     assert placed_neutral < 0.3
     assert float(out["recall"]) > 0.6
     assert "balanced accuracy" in str(out["criterion"])
+
+
+def test_cached_transcripts_follow_their_clip_when_the_data_set_grows(tmp_path: Path) -> None:
+    # A rebuilt data set (more sentences) shifts the items' indices; each transcript must stay with its own clip.
+    a = Item(text="Two of them.", type="FINGERS_TWO", voice="en-us+m3", pitch=50, rate=160, split="test")
+    b = Item(text="The soup is hot.", type="", voice="en-gb-x-rp+m1", pitch=35, rate=170, split="test")
+    c = Item(text="A new sentence.", type="", voice="en-us+f4", pitch=45, rate=150, split="test")
+    before = cast(RetrievalData, SimpleNamespace(items=[a, b]))
+    save_transcripts(before, {0: [Word("two", 0.1, 0.3)], 1: [Word("soup", 0.2, 0.5)]}, "Engine", tmp_path)
+    after = cast(RetrievalData, SimpleNamespace(items=[c, a, b]))
+    heard = load_transcripts(after, tmp_path)
+    assert sorted(heard) == [1, 2]
+    assert heard[1][0].text == "two" and heard[2][0].text == "soup"

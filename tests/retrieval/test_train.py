@@ -59,3 +59,14 @@ def test_train_export_and_evaluate_a_toy_model(tmp_path) -> None:
     base = baselines(data)
     # Every toy sentence names its type's keyword: keyword matching is exact.
     assert base["keyword"]["type_top1"] == 1.0 and set(base["keyword"]["gesture"]) >= {"precision", "recall", "margin"}
+
+
+def test_the_frame_level_trains_on_clips_read_in_context(tmp_path) -> None:
+    from gesticulate.retrieval.augment import AugmentConfig
+    from gesticulate.retrieval.train import train
+
+    small = ModelConfig(width=16, frame_dim=8, seg_dim=16, motion_pca=8, n_keywords=3, n_types=3, word_hidden=16,
+                        motion_low_layers=2, motion_high_convs=3, speech_layers=1)
+    tc = TrainConfig(minutes=1.0, max_steps=3, batch=3, threads=1, neutral_batch=2, augment=AugmentConfig(p_context=1.0))
+    res = train(RetrievalConfig(model=small, train=tc), toy_data(), tmp_path / "run", log_every=1)
+    assert res.steps == 3 and np.isfinite(res.final_loss)

@@ -33,6 +33,11 @@ class AugmentConfig:
     sentence_noise: float = 0.05
     word_noise: float = 0.3
     word_drop: float = 0.15  # words (and keyword hits) dropped, standing in for recogniser misses
+    # The frame level sees a clip inside running speech this often: up to ``context_s`` of other clips' speech
+    # before and after it, so that a frame's place in its gesture is read from the speech, not from where the
+    # window ends (run-time windows are cut from running speech; the paper's test pads each clip alone).
+    p_context: float = 0.0
+    context_s: float = 2.0
 
 
 def stretch_index(n: int, factor: float) -> NDArray[np.float64]:

@@ -48,12 +48,15 @@ def tune_text(run: Path, data: RetrievalData, cfg: TextTuneConfig) -> dict[str, 
 
 def train_all(minutes: float, steps: int, ablation_minutes: float, ablation_steps: int, ablations: list[str],
               threads: int = 2, workers: int = 2, ablation_width: int = 0, resume: bool = True,
-              text: TextTuneConfig | None = TUNE_TEXT, init: Path | None = None) -> dict[str, dict[str, float]]:
-    """Train the full model (exported to models/retrieval) and each ablation with the short budget.
+              text: TextTuneConfig | None = TUNE_TEXT, init: Path | None = None, seed: int = 0,
+              runs: Path = RUNS_DIR, out: Path | None = None,
+              frame_context: float | None = None) -> dict[str, dict[str, float]]:
+    """Train the full model (exported to ``out``, models/retrieval by default) and each ablation with the short
+    budget, all in the ``runs`` folder (another folder and seed let a second seed train beside the first).
 
     The full model first tunes its MiniLM (``text``; None: the shared MiniLM's features), then trains its towers
     on the tuned features, from ``init``'s weights where given. A run interrupted midway resumes from its last
-    checkpoint (``resume``)."""
+    checkpoint (``resume``). ``frame_context``: ``AugmentConfig.p_context`` where given."""
     from gesticulate.retrieval.config import ModelConfig, RetrievalConfig, TrainConfig, ablation
     from gesticulate.retrieval.evaluate import evaluate_model
     from gesticulate.retrieval.export import OUT_DIR, export, export_onnx
@@ -64,16 +67,19 @@ def train_all(minutes: float, steps: int, ablation_minutes: float, ablation_step
     print(f"data: {len(data.items)} clips, {len(data.unit_ids)} units, {len(data.types)} types ({time.time() - t0:.0f} s)",
           flush=True)
     done: dict[str, dict[str, float]] = {}
+    out = OUT_DIR if out is None else out
     base = RetrievalConfig(model=ModelConfig(n_keywords=len(data.types), n_types=len(data.types)),
-                           train=TrainConfig(minutes=minutes, max_steps=steps, threads=threads))
+                           train=TrainConfig(minutes=minutes, max_steps=steps, threads=threads, seed=seed))
+    if frame_context is not None:
+        base = replace(base, train=replace(base.train, augment=replace(base.train.augment, p_context=frame_context)))
     if minutes > 0:
         if text is not None:
-            tuned = tune_text(RUNS_DIR / "full", data, replace(text, threads=threads))
+            tuned = tune_text(runs / "full", data, replace(text, threads=threads, seed=seed))
             print(f"text: {tuned}", flush=True)
-        res = train(base, data, RUNS_DIR / "full", resume=resume, init=init)
-        export(RUNS_DIR / "full", data, OUT_DIR)
-        report = evaluate_model(OUT_DIR, data)
-        (OUT_DIR / "threshold.json").write_text(json.dumps(report["gesture"], indent=1) + "\n")
+        res = train(base, data, runs / "full", resume=resume, init=init)
+        export(runs / "full", data, out)
+        report = evaluate_model(out, data)
+        (out / "threshold.json").write_text(json.dumps(report["gesture"], indent=1) + "\n")
         done["full"] = {"steps": res.steps, "seconds": round(res.seconds, 1)}
         print(f"full: {res.steps} steps in {res.seconds:.0f} s; type top-1 {report['type_top1']:.3f}, "
               f"frame {report['frame']:.3f} / in context {report['frame_in_context']:.3f}", flush=True)
@@ -84,11 +90,11 @@ def train_all(minutes: float, steps: int, ablation_minutes: float, ablation_step
     for name in ablations:
         cfg = ablation(name.removesuffix("_short") if name == "full_short" else name, short)
         cfg = replace(cfg, name=name)
-        res = train(cfg, data, RUNS_DIR / name, resume=resume)
-        export_onnx(RUNS_DIR / name, RUNS_DIR / name / "onnx")
+        res = train(cfg, data, runs / name, resume=resume)
+        export_onnx(runs / name, runs / name / "onnx")
         done[name] = {"steps": res.steps, "seconds": round(res.seconds, 1)}
         print(f"{name}: {res.steps} steps in {res.seconds:.0f} s", flush=True)
-    path = BUILD_DIR / "train_summary.json"
+    path = runs / "train_summary.json"
     old = json.loads(path.read_text()) if path.is_file() else {}
     path.write_text(json.dumps(old | done, indent=1) + "\n")
     return done
@@ -113,16 +119,19 @@ def evaluate_cached(model_dir: Path, data: RetrievalData) -> dict[str, object]:
     return report
 
 
-def eval_all(asr_items: int = 0) -> dict[str, object]:
+def eval_all(asr_items: int = 0, model_dir: Path | None = None, runs: Path = RUNS_DIR) -> dict[str, object]:
+    """Table 1 for the model in ``model_dir`` (models/retrieval by default) beside the baselines, and Table 5 for the
+    ablations exported in ``runs``."""
     from gesticulate.retrieval.evaluate import baselines, evaluate_model, load_transcripts, transcribe
     from gesticulate.retrieval.export import OUT_DIR
 
     data = _data(2)
-    transcripts = transcribe(data, asr_items) if asr_items > 0 else load_transcripts()
+    transcripts = transcribe(data, asr_items) if asr_items > 0 else load_transcripts(data)
     table1: dict[str, object] = baselines(data, old_model=OLD_MODEL_DIR)
-    table1["ours"] = evaluate_model(OUT_DIR, data, robustness=True, transcripts=transcripts)
+    table1["ours"] = evaluate_model(OUT_DIR if model_dir is None else model_dir, data, robustness=True,
+                                    transcripts=transcripts)
     table5: dict[str, object] = {}
-    for run in sorted(RUNS_DIR.glob("*/onnx")):
+    for run in sorted(runs.glob("*/onnx")):
         if run.parent.name != "full":
             table5[run.parent.name] = evaluate_cached(run, data)
     test = [it for it in data.items if it.split == "test"]
@@ -221,7 +230,7 @@ def query_cost(data: RetrievalData, seconds: float = 60.0) -> dict[str, float]:
             "placements_on_topic": on_topic, "sentences": len(spans)}
 
 
-def eval_semantic(data_root: Path, words_from: str = "recognised") -> dict[str, object]:
+def eval_semantic(data_root: Path, words_from: str = "recognised", model_dir: Path | None = None) -> dict[str, object]:
     """The BEAT2 take: the retriever's placements against the labelled words (data/beat2_labels.json).
 
     A placement counts for a label when its word lies within ``LABEL_TOLERANCE_S`` of the labelled word and has
@@ -255,7 +264,7 @@ def eval_semantic(data_root: Path, words_from: str = "recognised") -> dict[str, 
         rec = load_recognizer(AsrConfig.from_env(threads=1))
         said = [w for w in rec.recognize(audio, 16000) if normalize_word(w.text)]
         engine = type(rec).__name__
-    retriever = Retriever()
+    retriever = Retriever() if model_dir is None else Retriever(model_dir=model_dir)
     t0 = time.perf_counter()
     placed = retriever.retrieve_features(said, audio_features(audio))
     seconds = time.perf_counter() - t0

@@ -100,7 +100,7 @@ def encode_queries(
             kw["word_vecs"] = text_enc.word_features(toks) if toks else np.zeros((0, 384), np.float32)
             kw["sentence"] = text_enc.embed([" ".join(toks)])[0]
         unit = pair_unit(data, i, None) if stretch else -1
-        a, t, s, hits, _ = sample(data, i, unit, stats, keywords, None, None, None, **kw)
+        a, t, s, hits, _, _ = sample(data, i, unit, stats, keywords, None, None, None, **kw)
         f, g = speech.encode(a, t, s, hits if keywords.n else None)
         frames.append(f)
         segs.append(g)
@@ -221,12 +221,16 @@ def fit_half(data: RetrievalData, items: list[int]) -> NDArray[np.bool_]:
     return np.array([zlib.crc32(data.items[i].text.encode()) % 2 == 0 for i in items])
 
 
-def load_transcripts(folder: Path = BUILD_DIR) -> dict[int, list[Word]]:
+def load_transcripts(data: RetrievalData, folder: Path = BUILD_DIR) -> dict[int, list[Word]]:
+    """The cached transcripts of ``data``'s items, by item index. The cache is keyed by each clip's audio file (its
+    text, voice, pitch and rate), not by the index, so a rebuilt data set with more sentences does not pair a
+    transcript with another sentence."""
     path = folder / ASR_FILE
     if not path.is_file():
         return {}
     doc = json.loads(path.read_text())
-    return {int(k): [Word(*w) for w in v] for k, v in doc["words"].items()}
+    heard = {k: [Word(*w) for w in v] for k, v in doc["words"].items()}
+    return {i: heard[audio_path(it).name] for i, it in enumerate(data.items) if audio_path(it).name in heard}
 
 
 def transcribe(data: RetrievalData, n: int, folder: Path = BUILD_DIR, seed: int = 0) -> dict[int, list[Word]]:
@@ -235,14 +239,19 @@ def transcribe(data: RetrievalData, n: int, folder: Path = BUILD_DIR, seed: int 
 
     test = [i for i, it in enumerate(data.items) if it.split == "test"]
     pick = sorted(np.random.default_rng(seed).choice(test, size=min(n, len(test)), replace=False).tolist())
-    done = load_transcripts(folder)
+    done = load_transcripts(data, folder)
     rec = load_recognizer(AsrConfig.from_env(threads=1))
     for i in pick:
         if i not in done:
             done[i] = rec.recognize(load_speech(audio_path(data.items[i])), 16000)
-    doc = {"engine": type(rec).__name__, "words": {str(k): [[w.text, w.start, w.end] for w in v] for k, v in done.items()}}
-    (folder / ASR_FILE).write_text(json.dumps(doc))
+    save_transcripts(data, done, type(rec).__name__, folder)
     return done
+
+
+def save_transcripts(data: RetrievalData, heard: dict[int, list[Word]], engine: str, folder: Path = BUILD_DIR) -> None:
+    """The cache ``load_transcripts`` reads: each item's words under its audio file's name, and the engine."""
+    words = {audio_path(data.items[k]).name: [[w.text, w.start, w.end] for w in v] for k, v in heard.items()}
+    (folder / ASR_FILE).write_text(json.dumps({"engine": engine, "words": words}))
 
 
 def asr_engine(folder: Path = BUILD_DIR) -> str:

@@ -39,14 +39,24 @@ class TrainResult:
 
 
 def _tensors(b: Batch) -> tuple[torch.Tensor, ...]:
+    """audio, text, sentence, motion, valid, keywords, then the speech rows' padding mask and, for speech read in
+    context, the index of each motion frame's speech frame (else an empty tensor)."""
+    speech_pad = ~torch.from_numpy(b.valid if b.speech_valid is None else b.speech_valid)
+    at = torch.zeros(0, dtype=torch.long)
+    if b.offset is not None:
+        at = torch.from_numpy(b.offset)[:, None] + torch.arange(b.motion.shape[1])[None, :]
+        at = at.clamp(max=b.audio.shape[1] - 1)
     return (torch.from_numpy(b.audio), torch.from_numpy(b.text), torch.from_numpy(b.sentence),
-            torch.from_numpy(b.motion), torch.from_numpy(b.valid), torch.from_numpy(b.keywords))
+            torch.from_numpy(b.motion), torch.from_numpy(b.valid), torch.from_numpy(b.keywords), speech_pad, at)
 
 
 def _encode(model: RetrievalModel, x: tuple[torch.Tensor, ...],
             own: tuple[torch.Tensor, ...]) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Frames from the speech stretched to its unit (``x``), the segment from the speech at its own length (``own``)."""
-    s_frames, _ = model.speech(x[0], x[1], x[2], ~x[4], x[5])
+    """Frames from the speech stretched to its unit (``x``; read where the clip lies when it is in context),
+    the segment from the speech at its own length (``own``)."""
+    s_frames, _ = model.speech(x[0], x[1], x[2], x[6], x[5])
+    if x[7].numel():
+        s_frames = torch.gather(s_frames, 1, x[7][:, :, None].expand(-1, -1, s_frames.shape[2]))
     _, s_seg = model.speech(own[0], own[1], own[2], ~own[4], own[5])
     m_frames, m_seg = model.motion(x[3], ~x[4])
     return s_frames, s_seg, m_frames, m_seg
@@ -69,6 +79,7 @@ def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int =
     cfg.save(out / CONFIG)
     train_items = [i for i, it in enumerate(data.items) if it.split == "train" and it.type != NULL]
     neutral_items = [i for i, it in enumerate(data.items) if it.split == "train" and it.type == NULL]
+    context_pool = [i for i, it in enumerate(data.items) if it.split == "train"]  # speech said around a clip
     stats = MotionStats.of(data.motion, cfg.model.motion_pca)
     keywords = keyword_index(cfg, data)
     motions = [stats.apply(m) for m in data.motion]
@@ -102,7 +113,7 @@ def train(cfg: RetrievalConfig, data: RetrievalData, out: Path, log_every: int =
             lr = tc.lr * min(1.0, (step + 1) / 100) * 0.5 * (1 + np.cos(np.pi * min(frac, 1.0)))
             for g in opt.param_groups:
                 g["lr"] = lr
-            b = make_batch(data, items, stats, keywords, rng, tc.augment, tc.crop, motions)
+            b = make_batch(data, items, stats, keywords, rng, tc.augment, tc.crop, motions, context_pool=context_pool)
             x = _tensors(b)
             own = _tensors(make_batch(data, items, stats, keywords, rng, tc.augment, tc.crop, motions, b.units.tolist(),
                                       stretch=False))
