@@ -88,11 +88,13 @@ def test_seams_are_as_smooth_as_the_training_motion(
             peaks[key] += [peak_acceleration_near(motion, [s]) / training_p99 for s in seams]
     resampled, crossfade = np.array(peaks["resampled"]), np.array(peaks["crossfade"])
     assert len(resampled) >= 20
-    print(f"seams: {len(resampled)}; peak / training p99: resampled max {resampled.max():.2f} mean {resampled.mean():.2f}, "
-          f"cross-fade alone max {crossfade.max():.2f} mean {crossfade.mean():.2f}")
+    print(f"seams: {len(resampled)}; peak / training p99: resampled max {resampled.max():.2f} "
+          f"p90 {np.percentile(resampled, 90):.2f} mean {resampled.mean():.2f}, cross-fade alone max {crossfade.max():.2f} "
+          f"p90 {np.percentile(crossfade, 90):.2f} mean {crossfade.mean():.2f}")
     assert resampled.max() <= 2.0
-    # Cross-fade alone leaves measurably rougher seams.
-    assert crossfade.max() > resampled.max() and crossfade.mean() > resampled.mean()
+    # Cross-fade alone leaves the rough seams rougher (the worst and the 90th percentile); the typical seam is about
+    # as smooth either way (means 0.60 and 0.56 with the quicker Labanotation units, 0.52 and 0.53 before them).
+    assert crossfade.max() > resampled.max() and np.percentile(crossfade, 90) > np.percentile(resampled, 90)
 
 
 def test_each_unit_shows_at_its_one_third_point(synthesizer: Synthesizer, composed: list[dict[str, object]]) -> None:

@@ -7,7 +7,7 @@ from typing import cast
 import numpy as np
 
 from gesticulate.retrieval.data import Item, RetrievalData
-from gesticulate.retrieval.evaluate import gesture_decision, load_transcripts, save_transcripts
+from gesticulate.retrieval.evaluate import decision_at, gesture_decision, load_transcripts, save_transcripts
 from gesticulate.transcript.words import Word
 
 
@@ -39,3 +39,13 @@ def test_cached_transcripts_follow_their_clip_when_the_data_set_grows(tmp_path: 
     heard = load_transcripts(after, tmp_path)
     assert sorted(heard) == [1, 2]
     assert heard[1][0].text == "two" and heard[2][0].text == "soup"
+
+
+def test_decision_figures_count_placed_gestures_wrong_types_and_neutral_ones() -> None:
+    # Types 0 and 1, neutral = 2. Scores at or above 0.5 are placed.
+    scores = np.array([0.9, 0.6, 0.4, 0.7, 0.2])
+    best = np.array([0, 1, 0, 1, 0])
+    labels = [0, 0, 1, 2, 2]  # placed: a right type, a wrong type, a neutral sentence; missed: one gesture
+    p, r, wrong = decision_at(0.5, scores, best, labels, 2, np.ones(5, bool))
+    assert (p, r, wrong) == (2 / 3, 2 / 3, 1 / 3)
+    assert decision_at(0.5, scores, best, labels, 2, np.array([1, 0, 0, 0, 1], bool)) == (1.0, 1.0, 0.0)

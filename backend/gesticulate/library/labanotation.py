@@ -162,8 +162,10 @@ def is_symmetric(score: Score) -> bool:
     return True
 
 
-# Each score as written and a calmer performance of it: the same meaning at another speed.
-TEMPI = ((1.0, "as scored"), (0.7, "slower, 0.7x tempo"))
+# Each score as written and a quicker performance of it: the same meaning at another speed. Quicker, not slower:
+# the scores as written already move the wrist slower than conversational capture and last 4.7 s at the median,
+# and a slower variant (0.7x, 6 s) blocked the words after it from their own gestures.
+TEMPI = ((1.0, "as scored"), (1.3, "quicker, 1.3x tempo"))
 
 
 def labanotation_drafts(skeleton: Skeleton, folder: Path) -> list[Draft]:

@@ -36,7 +36,7 @@ class AugmentConfig:
     # The frame level sees a clip inside running speech this often: up to ``context_s`` of other clips' speech
     # before and after it, so that a frame's place in its gesture is read from the speech, not from where the
     # window ends (run-time windows are cut from running speech; the paper's test pads each clip alone).
-    p_context: float = 0.0
+    p_context: float = 0.5
     context_s: float = 2.0
 
 

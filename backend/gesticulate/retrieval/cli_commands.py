@@ -58,7 +58,7 @@ def train_all(minutes: float, steps: int, ablation_minutes: float, ablation_step
     on the tuned features, from ``init``'s weights where given. A run interrupted midway resumes from its last
     checkpoint (``resume``). ``frame_context``: ``AugmentConfig.p_context`` where given."""
     from gesticulate.retrieval.config import ModelConfig, RetrievalConfig, TrainConfig, ablation
-    from gesticulate.retrieval.evaluate import evaluate_model
+    from gesticulate.retrieval.evaluate import evaluate_model, window_decision
     from gesticulate.retrieval.export import OUT_DIR, export, export_onnx
     from gesticulate.retrieval.train import train
 
@@ -79,7 +79,7 @@ def train_all(minutes: float, steps: int, ablation_minutes: float, ablation_step
         res = train(base, data, runs / "full", resume=resume, init=init)
         export(runs / "full", data, out)
         report = evaluate_model(out, data)
-        (out / "threshold.json").write_text(json.dumps(report["gesture"], indent=1) + "\n")
+        (out / "threshold.json").write_text(json.dumps(window_decision(out, data), indent=1) + "\n")
         done["full"] = {"steps": res.steps, "seconds": round(res.seconds, 1)}
         print(f"full: {res.steps} steps in {res.seconds:.0f} s; type top-1 {report['type_top1']:.3f}, "
               f"frame {report['frame']:.3f} / in context {report['frame_in_context']:.3f}", flush=True)
@@ -122,14 +122,16 @@ def evaluate_cached(model_dir: Path, data: RetrievalData) -> dict[str, object]:
 def eval_all(asr_items: int = 0, model_dir: Path | None = None, runs: Path = RUNS_DIR) -> dict[str, object]:
     """Table 1 for the model in ``model_dir`` (models/retrieval by default) beside the baselines, and Table 5 for the
     ablations exported in ``runs``."""
-    from gesticulate.retrieval.evaluate import baselines, evaluate_model, load_transcripts, transcribe
+    from gesticulate.retrieval.evaluate import baselines, evaluate_model, load_transcripts, transcribe, window_decision
     from gesticulate.retrieval.export import OUT_DIR
 
     data = _data(2)
     transcripts = transcribe(data, asr_items) if asr_items > 0 else load_transcripts(data)
     table1: dict[str, object] = baselines(data, old_model=OLD_MODEL_DIR)
-    table1["ours"] = evaluate_model(OUT_DIR if model_dir is None else model_dir, data, robustness=True,
-                                    transcripts=transcripts)
+    model_dir = OUT_DIR if model_dir is None else model_dir
+    ours = evaluate_model(model_dir, data, robustness=True, transcripts=transcripts)
+    ours["placement_decision"] = window_decision(model_dir, data, transcripts)
+    table1["ours"] = ours
     table5: dict[str, object] = {}
     for run in sorted(runs.glob("*/onnx")):
         if run.parent.name != "full":
@@ -191,8 +193,17 @@ def format_tables(r: dict) -> str:
                   f"{rt['ms_per_window']} ms per window, {rt['placements']} placements ({rt['per_minute']} per minute), "
                   f"{rt['placements_on_topic']} on a sentence of their type"]
     g = ours["gesture"]
-    lines += ["", f"no-gesture margin {g['margin']:.3f}: precision {100 * g['precision']:.1f} %, "
+    lines += ["", f"no-gesture margin {g['margin']:.3f} on whole sentences: precision {100 * g['precision']:.1f} %, "
               f"recall {100 * g['recall']:.1f} % ({g['criterion']})"]
+    w = ours.get("placement_decision")
+    if w:
+        lines.append(f"as placement decides (run-time windows), margin {w['margin']:.3f}: precision "
+                     f"{100 * w['precision']:.1f} %, recall {100 * w['recall']:.1f} %, wrong type "
+                     f"{100 * w['wrong_type_share']:.1f} %, neutral sentences placed {100 * w['neutral_placed']:.1f} %")
+        if "recognised" in w:
+            a = w["recognised"]
+            lines.append(f"  recognised ({a['n']} queries), same margin: precision {100 * a['precision']:.1f} %, "
+                         f"recall {100 * a['recall']:.1f} %, wrong type {100 * a['wrong_type_share']:.1f} %")
     return "\n".join(lines)
 
 

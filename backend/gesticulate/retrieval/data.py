@@ -262,7 +262,8 @@ def build(workers: int = 2, out: Path = BUILD_DIR, limit: int | None = None) -> 
 def with_model_text(data: RetrievalData, model_dir: Path, cache: Path = BUILD_DIR) -> RetrievalData:
     """``data`` with its sentence and word features from the model's own tuned MiniLM (``inference.TEXT_DIR``), as
     the retriever computes them at run time; unchanged for a model that reads the shared MiniLM's features.
-    Cached per encoder file (by its checksum) under ``cache``."""
+    Cached under ``cache`` per encoder file and set of sentences (both by checksum: a cache of the same encoder
+    over an older data set would pair features with other sentences)."""
     from dataclasses import replace
 
     from gesticulate.retrieval.inference import TEXT_DIR, model_text_encoder
@@ -272,7 +273,8 @@ def with_model_text(data: RetrievalData, model_dir: Path, cache: Path = BUILD_DI
     if enc is None:
         return data
     crc = zlib.crc32((model_dir / TEXT_DIR / ONNX_NAME).read_bytes())
-    path = cache / f"text-{crc:08x}.npz"
+    said = zlib.crc32("\n".join(data.sentences).encode())
+    path = cache / f"text-{crc:08x}-{said:08x}.npz"
     if path.is_file():
         with np.load(path) as z:
             sent, flat, lens = z["sent_emb"], z["word_vecs"], z["word_len"]

@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import zlib
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -194,15 +195,6 @@ def gesture_decision(margin_scores: NDArray, best_type: NDArray, labels: list[in
     """
     lab = np.array(labels)
     pos = lab < n_types
-
-    def pr(m: float, sel: NDArray) -> tuple[float, float, float]:
-        placed = (margin_scores >= m) & sel
-        tp = (placed & pos).sum()
-        p = tp / max(placed.sum(), 1)
-        r = tp / max((pos & sel).sum(), 1)
-        wrong = (placed & pos & (best_type != lab)).sum() / max(placed.sum(), 1)
-        return float(p), float(r), float(wrong)
-
     neg = ~pos
     best, margin = -1.0, 0.0
     for m in np.unique(margin_scores[fit]):
@@ -211,10 +203,60 @@ def gesture_decision(margin_scores: NDArray, best_type: NDArray, labels: list[in
         refused = (~placed & neg & fit).sum() / max((neg & fit).sum(), 1)
         if (balanced := (hit + refused) / 2) > best:
             best, margin = float(balanced), float(m)
-    p, r, wrong = pr(margin, ~fit)
+    p, r, wrong = decision_at(margin, margin_scores, best_type, labels, n_types, ~fit)
     return {"margin": margin, "precision": p, "recall": r, "wrong_type_share": wrong,
             "criterion": "best balanced accuracy (gesture sentences against neutral ones, weighed alike) on held-out "
                          "sentences of even hash; precision / recall on the odd ones"}
+
+
+def decision_at(margin: float, margin_scores: NDArray, best_type: NDArray, labels: list[int], n_types: int,
+                sel: NDArray) -> tuple[float, float, float]:
+    """Precision, recall and wrong-type share of placing the ``sel`` queries whose score reaches ``margin``."""
+    lab = np.array(labels)
+    pos = lab < n_types
+    placed = (margin_scores >= margin) & sel
+    tp = (placed & pos).sum()
+    wrong = (placed & pos & (best_type != lab)).sum() / max(placed.sum(), 1)
+    return float(tp / max(placed.sum(), 1)), float(tp / max((pos & sel).sum(), 1)), float(wrong)
+
+
+def window_decision(model_dir: Path, data: RetrievalData, transcripts: dict[int, list[Word]] | None = None
+                    ) -> dict[str, object]:
+    """Gesture / no gesture as placement decides it: a held-out sentence gets a gesture when any of the run
+    time's windows over it (3, 5 and 7 words at every word, ``Retriever.candidates``) beats no gesture by the
+    margin. Its margin (best balanced accuracy on the even-hash half, figures on the odd half) is the one
+    ``threshold.json`` keeps: a margin chosen on whole-sentence embeddings let 2 of 3 neutral sentences place a
+    unit somewhere in their windows. ``transcripts``: the same at that margin on recognised words."""
+    from gesticulate.retrieval.inference import Retriever
+
+    retriever = Retriever(model_dir=model_dir, margin=float("-inf"))
+    n_types = len(data.types)
+
+    def best(items: list[int], words: dict[int, list[Word]] | None) -> tuple[NDArray, NDArray]:
+        scores, kinds = np.full(len(items), -np.inf), np.full(len(items), -1)
+        for k, i in enumerate(items):
+            said = [w for w in (data.words[i] if words is None else words[i]) if normalize_word(w.text)]
+            found = retriever.candidates(said, data.audio[i].astype(np.float32)) if said else []
+            if found:
+                top = max(found, key=lambda p: p.score)
+                scores[k], kinds[k] = top.score, data.types.index(top.type)
+        return scores, kinds
+
+    test = [i for i, it in enumerate(data.items) if it.split == "test"]
+    labels = [data.label(i) for i in test]
+    scores, kinds = best(test, None)
+    out: dict[str, object] = gesture_decision(scores, kinds, labels, n_types, fit_half(data, test))
+    margin = cast(float, out["margin"])
+    out["criterion"] = f"placement's windows over each held-out sentence; {out['criterion']}"
+    lab = np.array(labels)
+    out["neutral_placed"] = float((scores[lab == n_types] >= margin).mean())
+    if transcripts:
+        sub = [i for i in test if i in transcripts]
+        s_scores, s_kinds = best(sub, transcripts)
+        p, r, wrong = decision_at(margin, s_scores, s_kinds, [data.label(i) for i in sub], n_types,
+                                  np.ones(len(sub), bool))
+        out["recognised"] = {"n": len(sub), "precision": p, "recall": r, "wrong_type_share": wrong}
+    return out
 
 
 def fit_half(data: RetrievalData, items: list[int]) -> NDArray[np.bool_]:
