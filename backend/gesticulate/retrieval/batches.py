@@ -170,11 +170,11 @@ def make_batch(
     at its own length and no motion (segment level: a shared length would tell a pair apart without meaning).
     ``context_pool``: clips whose speech may surround a stretched clip (``AugmentConfig.p_context``)."""
     units = [pair_unit(data, i, rng) for i in items] if units is None else units
-    p_context = aug.p_context if aug is not None and stretch and context_pool and rng is not None else 0.0
+    p_context = aug.p_context if aug is not None and stretch else 0.0
     parts = []
     for i, u in zip(items, units, strict=True):
         around = None
-        if p_context > 0 and rng is not None and context_pool and rng.random() < p_context:
+        if context_pool and rng is not None and rng.random() < p_context:
             around = (int(rng.choice(context_pool)), int(rng.choice(context_pool)))
         parts.append(sample(data, i, u if stretch else -1, stats, keywords, rng, aug, crop, motions=motions,
                             context=around))

@@ -251,7 +251,7 @@ def eval_semantic(data_root: Path, words_from: str = "recognised", model_dir: Pa
 
     from gesticulate.audio.features import audio_features
     from gesticulate.library.texts import load_texts
-    from gesticulate.retrieval.inference import Retriever
+    from gesticulate.retrieval.inference import DEFAULT_DIR, Retriever
     from gesticulate.transcript.textgrid import read_textgrid
     from gesticulate.transcript.words import normalize_word
 
@@ -275,7 +275,7 @@ def eval_semantic(data_root: Path, words_from: str = "recognised", model_dir: Pa
         rec = load_recognizer(AsrConfig.from_env(threads=1))
         said = [w for w in rec.recognize(audio, 16000) if normalize_word(w.text)]
         engine = type(rec).__name__
-    retriever = Retriever() if model_dir is None else Retriever(model_dir=model_dir)
+    retriever = Retriever(model_dir=model_dir or DEFAULT_DIR)
     t0 = time.perf_counter()
     placed = retriever.retrieve_features(said, audio_features(audio))
     seconds = time.perf_counter() - t0
