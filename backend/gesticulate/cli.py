@@ -146,6 +146,10 @@ def _cmd_train_generator(args: argparse.Namespace) -> int:
         tc = replace(tc, p_speech=args.p_speech)
     if args.p_paired is not None:
         tc = replace(tc, p_paired=args.p_paired)
+    if args.speech_normal is not None:
+        tc = replace(tc, speech_normal=args.speech_normal)
+    if args.paired_contents:
+        tc = replace(tc, paired_contents=tuple(c.strip() for c in args.paired_contents.split(",") if c.strip()))
     if args.out:
         tc = replace(tc, out_dir=args.out)
     if args.checkpoint_dir:
@@ -336,6 +340,10 @@ def _add_train(sub: Subparsers) -> None:
     gen.add_argument("--p-paired", type=float,
                      help="share of the speechless windows given speech (espeak-ng and the takes' own), "
                           "the motion time-warped to it (default: 0, off)")
+    gen.add_argument("--speech-normal", type=float,
+                     help="share of the speech takes' windows shown with the style 'normal' (default: 0.5)")
+    gen.add_argument("--paired-contents", help="comma-separated Bandai contents that --p-paired may pair with speech "
+                                               "(e.g. guide,respond,call; default: all)")
     gen.add_argument("--out", help="model folder for the ONNX export (default: models/generator)")
     gen.add_argument("--checkpoint-dir", help="torch checkpoint folder (default: build/generator); a run started again "
                                               "with the same folder and settings resumes from its resume.pt")

@@ -20,6 +20,7 @@ from gesticulate.evaluation.generator_metrics import (
     head_speed,
     joint_beats,
     judge_targets,
+    lagged_correlations,
     lagged_coupling,
     shuffled_speech,
     windows_of,
@@ -99,13 +100,32 @@ def test_lagged_coupling_finds_a_lead_and_ignores_sign() -> None:
     speed = np.concatenate([energy[lead:], np.full(lead, energy[-1])])
     follow = _upper_body_moving(200 + 300 * speed)  # speeds stay positive, so |velocity| is the profile
     oppose = _upper_body_moving(200 - 300 * speed)
-    assert lagged_coupling(energy, follow) > 0.95
-    assert lagged_coupling(energy, oppose) > 0.95
+    assert lagged_coupling([lagged_correlations(energy, follow)]) > 0.95
+    assert lagged_coupling([lagged_correlations(energy, oppose)]) > 0.95
+    assert abs(int(np.argmax(lagged_correlations(energy, follow))) - lead) <= 1  # speed by central differences
     # A motion that lags the speech is outside the 0-0.5 s of lead looked at.
     late = np.concatenate([np.full(20, energy[0]), energy[:-20]])
-    assert lagged_coupling(energy, _upper_body_moving(200 + 300 * late)) < 0.5
+    assert lagged_coupling([lagged_correlations(energy, _upper_body_moving(200 + 300 * late))]) < 0.5
     noise = _upper_body_moving(200 + 20 * rng.standard_normal(600))
-    assert lagged_coupling(energy, noise) < 0.3
+    assert lagged_coupling([lagged_correlations(energy, noise)]) < 0.3
+
+
+def test_lagged_coupling_of_a_row_does_not_reward_spread() -> None:
+    # Samples that each follow a different stand-in for the speech spread their r against the true speech
+    # (a mean |r| of about 0.1-0.2); samples that all follow the true speech weakly (r about 0.2) agree.
+    rng = np.random.default_rng(1)
+
+    def loudness() -> np.ndarray:
+        return np.convolve(rng.standard_normal(400), np.ones(15) / 15, mode="same")
+
+    energy = loudness()
+    weak = [lagged_correlations(energy, _upper_body_moving(200 + 60 * energy + 25 * rng.standard_normal(400)))
+            for _ in range(40)]
+    others = [lagged_correlations(energy, _upper_body_moving(200 + 300 * loudness())) for _ in range(40)]
+    assert np.mean([np.abs(c).max() for c in others]) > 0.1  # per-sample |r|: the shuffled row would look coupled
+    assert lagged_coupling(weak) > 0.15
+    assert lagged_coupling(others) < 0.1
+    assert lagged_coupling([]) == 0.0
 
 
 def test_energy_speed_correlation_sign() -> None:
@@ -177,7 +197,7 @@ def _row(**over: float) -> dict[str, float]:
             "wrist_speed_cm_s": 40.0, "wrist_amplitude_cm": 12.0, "head_speed_cm_s": 8.0, "finger_speed_cm_s": 10.0,
             "beat_align": 0.5, "lagged_coupling": 0.2, "energy_speed_corr": 0.0, "wrist_accel_mean_cm_s2": 300.0}
     base.update(over)
-    for key in ("FGD", "diversity", *PER_SAMPLE):
+    for key in ("FGD", "diversity", "lagged_coupling", *PER_SAMPLE):
         base.setdefault(f"{key}_se", 0.0)
     base.update({k: v for k, v in over.items() if k.endswith("_se")})
     return base

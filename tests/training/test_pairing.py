@@ -65,20 +65,49 @@ def test_synthetic_speech_has_pauses_where_the_clock_slows() -> None:
         assert np.corrcoef(u.audio[:, ENERGY], u.clock)[0, 1] > 0.5
 
 
-def test_sampler_pairs_styled_windows_with_speech_and_no_text() -> None:
+def test_sampler_pairs_styled_windows_with_speech_and_its_words() -> None:
     rng = np.random.default_rng(0)
     t = np.arange(200)[:, None]
     motion = np.concatenate([np.zeros((200, 3)), np.sin(t / 7.0 + np.arange(13)[None, :])], axis=1).astype(np.float32)
     styled = [Clip("styled", motion, style="happy")]
     speech = PairedSpeech(rng.normal(size=(150, FEATURE_DIM)).astype(np.float32), np.r_[np.full(75, 0.5), np.full(75, 1.5)])
-    cfg = GeneratorConfig(window=60, seed_frames=10, p_drop_audio=0.0, motion_dim=16, basis_dims=0)
+    cfg = GeneratorConfig(window=60, seed_frames=10, p_drop_audio=0.0, p_drop_text=0.0, motion_dim=16, basis_dims=0)
     norm = Normalizer.fit(motion.astype(np.float64))
     table = {"happy": np.eye(384, dtype=np.float32)[:1]}
     paired = WindowSampler(styled, [], cfg, norm, table, p_speech=0.0, paired=[speech], p_paired=1.0).sample(50, rng)
-    assert paired.keep[:, 0].all() and not paired.keep[:, 1].any() and not paired.text.any()
+    assert paired.keep[:, 0].all() and not paired.keep[:, 1].any() and not paired.text.any()  # espeak-ng: no words
     assert paired.audio.any(axis=(1, 2)).all() and paired.style[:, 0].all()
     silent = WindowSampler(styled, [], cfg, norm, table, p_speech=0.0, paired=[speech], p_paired=0.0).sample(50, rng)
     assert not silent.keep[:, 0].any() and not silent.audio.any()
+    # Recorded speech brings its own words: speech, text and the style prompt in one window, as at run time.
+    words = rng.normal(size=(150, 384)).astype(np.float32)
+    recorded = PairedSpeech(speech.audio, speech.clock, recorded=True, text=words)
+    told = WindowSampler(styled, [], cfg, norm, table, p_speech=0.0, paired=[recorded], p_paired=1.0).sample(50, rng)
+    assert told.text.any(axis=(1, 2)).all() and told.style[:, 0].all()
+    # Only the named contents are paired: a clip of another content keeps its silence.
+    talking = [Clip("talking", motion, style="happy", content="respond"), Clip("waving", motion, style="happy", content="wave")]
+    some = WindowSampler(talking, [], cfg, norm, table, p_speech=0.0, paired=[recorded], p_paired=1.0,
+                         paired_contents=frozenset({"respond"}))
+    assert 0.3 < some.sample(200, rng).keep[:, 0].mean() < 0.7  # the two clips are drawn equally often
+    only_waving = WindowSampler(talking[1:], [], cfg, norm, table, p_speech=0.0, paired=[recorded], p_paired=1.0,
+                                paired_contents=frozenset({"respond"}))
+    assert not only_waving.sample(50, rng).keep[:, 0].any()
+
+
+def test_speech_windows_carry_the_normal_style_at_their_share() -> None:
+    rng = np.random.default_rng(2)
+    motion = rng.normal(size=(200, 16)).astype(np.float32)
+    take = Clip("take", motion, rng.normal(size=(200, FEATURE_DIM)).astype(np.float32))
+    cfg = GeneratorConfig(window=60, seed_frames=10, p_drop_style=0.0, motion_dim=16, basis_dims=0)
+    norm = Normalizer.fit(motion.astype(np.float64))
+    table = {"normal": np.eye(384, dtype=np.float32)[:1]}
+
+    def styled_share(p: float) -> float:
+        batch = WindowSampler([], [take], cfg, norm, table, p_speech=1.0, p_speech_normal=p).sample(400, rng)
+        return float(batch.keep[:, 2].mean())
+
+    assert styled_share(0.0) == 0.0 and styled_share(1.0) == 1.0
+    assert 0.4 < styled_share(0.5) < 0.6
 
 
 def test_library_sentences_are_plain_text() -> None:
@@ -92,7 +121,9 @@ def test_recorded_speech_is_pooled_once_per_recording_and_drawn_at_its_share() -
     take = Clip("take", np.zeros((300, 16), np.float32), audio)
     mirror = Clip("take-mirror", np.ones((300, 16), np.float32), take.audio)
     pool = recorded_pool([take, mirror, Clip("styled", np.zeros((50, 16), np.float32), style="happy")], PairingConfig())
-    assert len(pool) == 1 and pool[0].recorded and pool[0].frames == 300
+    assert len(pool) == 1 and pool[0].recorded and pool[0].frames == 300 and pool[0].text is None
+    worded = Clip("worded", np.zeros((300, 16), np.float32), audio, np.ones((300, 384), np.float32))
+    assert recorded_pool([worded], PairingConfig())[0].text is worded.text
     synthetic = [PairedSpeech(audio[:100], np.ones(100)), PairedSpeech(audio[:300], np.ones(300))]
     w = pick_weights(pool + synthetic, recorded_share=0.25)
     np.testing.assert_allclose(w, [0.25, 0.75 * 0.25, 0.75 * 0.75])

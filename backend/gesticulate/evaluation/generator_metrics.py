@@ -18,11 +18,14 @@ targets is judged PASS or FAIL from them.
   the joint's mean speed in the training capture is above 0.1; per joint the mean over speech
   onsets (librosa) of exp(-d^2 / 2 sigma^2), d the distance to the joint's nearest beat, sigma
   0.3 s; averaged over the 13 joints; 2 s trimmed at each end.
-- Lagged coupling (the second coupling measure): the largest |Pearson r| between speech
-  log-energy and upper-body speed with the motion leading by 0-0.5 s. Lagged because gestures
-  lead speech by 0.1-0.3 s; unsigned because this take's loudness-speed link changes sign
-  between its training part (+0.04) and its held-out part (-0.34), so a signed measure would
-  say the real capture does not follow its own voice.
+- Lagged coupling (the second coupling measure): Pearson r between speech log-energy and
+  upper-body speed with the motion leading by 0-0.5 s, per lag; a row's figure is the largest
+  |mean r| over the lags, the mean over the row's samples. Lagged because gestures lead speech
+  by 0.1-0.3 s; unsigned because this take's loudness-speed link changes sign between its
+  training part (+0.04) and its held-out part (-0.34); the mean taken before the absolute
+  value because a per-sample |r| rewards spread: samples that each follow a different shuffle
+  of the speech score a larger mean |r| against the true speech than samples that all follow
+  it. Speech drives a row only as far as its samples share the speech's loudness-locked speed.
 - Style: a small classifier trained on Bandai motion (train takes) names the style of motion
   generated for each style prompt (top-1), with the held-out speech and without; wrist speed
   and amplitude per prompt.
@@ -148,17 +151,23 @@ def beat_align(
     return float(np.mean(scores))
 
 
-def lagged_coupling(log_energy: Array, positions: Array, fps: float = FPS, max_lag_s: float = COUPLING_MAX_LAG_S) -> float:
-    """max over lags 0..max_lag_s (motion leading) of |r| between smoothed log-energy and mean upper-body speed."""
+def lagged_correlations(log_energy: Array, positions: Array, fps: float = FPS,
+                        max_lag_s: float = COUPLING_MAX_LAG_S) -> Array:
+    """Signed r between smoothed log-energy and mean upper-body speed, per lag 0..max_lag_s (motion leading)."""
     n = min(len(log_energy), len(positions))
     e = smooth(np.asarray(log_energy[:n], np.float64))
     s = smooth(central_speed(positions[:n], fps)[:, list(UPPER_BODY)].mean(axis=1))
-    best = 0.0
-    for lag in range(round(max_lag_s * fps) + 1):
+    out = np.zeros(round(max_lag_s * fps) + 1)
+    for lag in range(len(out)):
         x, y = e[lag:], s[: n - lag]  # speech at t + lag against motion at t
         if len(x) > 2 and x.std() > 1e-9 and y.std() > 1e-9:
-            best = max(best, abs(float(np.corrcoef(x, y)[0, 1])))
-    return best
+            out[lag] = float(np.corrcoef(x, y)[0, 1])
+    return out
+
+
+def lagged_coupling(curves: list[Array]) -> float:
+    """A row's lagged coupling: the largest |mean over its samples of r| over the lags (``lagged_correlations``)."""
+    return float(np.abs(np.mean(curves, axis=0)).max()) if curves else 0.0
 
 
 def energy_speed_correlation(log_energy: Array, positions: Array) -> float:
@@ -453,7 +462,7 @@ def held_out_speech(data_root: Path, speech: Clip, encoder: TextEncoder) -> Held
 
 
 PER_SAMPLE = ("wrist_acc_p99", "finger_acc_p99", "wrist_speed_cm_s", "wrist_amplitude_cm", "head_speed_cm_s",
-              "finger_speed_cm_s", "beat_align", "lagged_coupling", "energy_speed_corr", "wrist_accel_mean_cm_s2")
+              "finger_speed_cm_s", "beat_align", "energy_speed_corr", "wrist_accel_mean_cm_s2")
 COUPLING = ("beat_align", "lagged_coupling")
 SPEECH_ROWS = ("capture", "model", "model_shuffled_audio", "model_without_audio", "random_real_clips")
 
@@ -469,7 +478,6 @@ def sample_measures(positions: Array, log_energy: Array, onsets: Array, mean_spe
         "head_speed_cm_s": head_speed(positions),
         "finger_speed_cm_s": finger_speed(positions),
         "beat_align": beat_align(positions, onsets, mean_speed),
-        "lagged_coupling": lagged_coupling(log_energy, positions),
         "energy_speed_corr": energy_speed_correlation(log_energy, positions),
         "wrist_accel_mean_cm_s2": wrist_acceleration(positions),
     }
@@ -535,11 +543,18 @@ def speech_rows(
     reference = nets.embed([speech.train_motion])
     rows = {}
     for name, runs in conditions.items():
-        measures = [sample_measures(_positions(f), speech.log_energy, speech.onsets, mean_speed) for f in runs]
-        rows[name] = {**likeness(nets, runs, reference), **summarise(measures)}
+        positions = [_positions(f) for f in runs]
+        measures = [sample_measures(p, speech.log_energy, speech.onsets, mean_speed) for p in positions]
+        curves = [lagged_correlations(speech.log_energy, p) for p in positions]
+        rows[name] = {**likeness(nets, runs, reference), **summarise(measures),
+                      "lagged_coupling": lagged_coupling(curves), "lagged_coupling_se": bootstrap_se(lagged_coupling, curves)}
+    # The capture is one take, so its null is single shuffles: each scored as a row of one.
     capture = _positions(speech.motion)
-    null = [sample_measures(capture, *shuffled_speech(speech.log_energy, speech.onsets, round(FPS), rng), mean_speed)
-            for _ in range(speech_seeds)]
+    null = []
+    for _ in range(speech_seeds):
+        energy, onsets = shuffled_speech(speech.log_energy, speech.onsets, round(FPS), rng)
+        null.append({"beat_align": beat_align(capture, onsets, mean_speed),
+                     "lagged_coupling": lagged_coupling([lagged_correlations(energy, capture)])})
     capture_null = summarise(null, COUPLING)
     for key in COUPLING:
         capture_null[f"{key}_sd"] = float(np.std([m[key] for m in null], ddof=1))

@@ -41,6 +41,7 @@ class Clip:
     style: str | None = None
     words: tuple[Word, ...] = ()
     mirror_motion: NDArray[np.float32] | None = None  # the mirror image's features, where loaded
+    content: str | None = None  # what the take performs (a Bandai content such as "respond"), where known
 
     @property
     def frames(self) -> int:
@@ -54,7 +55,7 @@ class Clip:
         return Clip(
             name or self.name, self.motion[start:stop],
             None if self.audio is None else self.audio[start:stop], None if self.text is None else self.text[start:stop],
-            self.style, words, None if self.mirror_motion is None else self.mirror_motion[start:stop],
+            self.style, words, None if self.mirror_motion is None else self.mirror_motion[start:stop], self.content,
         )
 
 
@@ -100,7 +101,7 @@ def load_bandai_clips(data_root: Path, split: str = "train", mirrored: bool = Fa
         variants = [motion, mirror(motion)] if mirrored else [motion]
         for i, m in enumerate(variants):
             name = take.id + ("-mirror" if i else "")
-            clips.append(Clip(name, motion_to_features(m).astype(np.float32), style=take.style))
+            clips.append(Clip(name, motion_to_features(m).astype(np.float32), style=take.style, content=take.name))
     return clips
 
 
@@ -146,4 +147,4 @@ def mirrored(clip: Clip) -> Clip:
     """The mirror image of a speech clip, its speech and words unchanged (handedness is free)."""
     if clip.mirror_motion is None:
         raise ValueError(f"{clip.name} was loaded without its mirror image")
-    return Clip(clip.name + "-mirror", clip.mirror_motion, clip.audio, clip.text, clip.style, clip.words)
+    return Clip(clip.name + "-mirror", clip.mirror_motion, clip.audio, clip.text, clip.style, clip.words, content=clip.content)

@@ -8,8 +8,9 @@ training part of the speech take, and sentences spoken by espeak-ng with pauses 
 them; the motion's clock runs with the speech: slower in pauses, faster on loud syllables,
 with a brief slowing at each onset so the motion's speed minima (its beats) fall on speech
 onsets. The mean clock rate over an utterance is 1, so the motion keeps its own tempo and
-style on average. The words have nothing to do with the motion, so these windows carry no
-text.
+style on average. espeak-ng's utterances carry no text (their words have no timings); the
+recorded speech carries its own words, so that speech, words and any style prompt are seen
+together, as at run time, and the words alone do not say "this is the speech take's manner".
 """
 
 from __future__ import annotations
@@ -47,15 +48,17 @@ class PairedSpeech:
     audio: NDArray[np.float32]  # (T, 44) speech features, normalised over the utterance
     clock: NDArray[np.float64]  # (T,) motion frames advanced per speech frame, mean 1
     recorded: bool = False  # a person's recording (else espeak-ng)
+    text: NDArray[np.float32] | None = None  # (T, 384) its word-aligned text features, where the words are known
 
     @property
     def frames(self) -> int:
         return int(self.audio.shape[0])
 
     @classmethod
-    def of(cls, features: NDArray, cfg: PairingConfig, recorded: bool = False) -> PairedSpeech:
+    def of(cls, features: NDArray, cfg: PairingConfig, recorded: bool = False,
+           text: NDArray[np.float32] | None = None) -> PairedSpeech:
         """From speech features (raw or normalised: the clock does not depend on their scale)."""
-        return cls(normalize(features), motion_clock(features, cfg), recorded)
+        return cls(normalize(features), motion_clock(features, cfg), recorded, text)
 
 
 def onset_frames(features: NDArray) -> NDArray[np.int64]:
@@ -129,12 +132,12 @@ def synthetic_pool(texts: list[str], cfg: PairingConfig) -> list[PairedSpeech]:
 
 
 def recorded_pool(clips: list[Clip], cfg: PairingConfig) -> list[PairedSpeech]:
-    """The speech of ``clips``, each recording once (a mirrored clip shares its original's audio)."""
-    seen: dict[int, NDArray] = {}
+    """The speech of ``clips`` with its words, each recording once (a mirrored clip shares its original's audio)."""
+    seen: dict[int, Clip] = {}
     for c in clips:
         if c.audio is not None:
-            seen.setdefault(id(c.audio), c.audio)
-    return [PairedSpeech.of(a, cfg, recorded=True) for a in seen.values()]
+            seen.setdefault(id(c.audio), c)
+    return [PairedSpeech.of(c.audio, cfg, recorded=True, text=c.text) for c in seen.values() if c.audio is not None]
 
 
 def pick_weights(pool: list[PairedSpeech], recorded_share: float) -> NDArray[np.float64]:

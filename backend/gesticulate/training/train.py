@@ -50,10 +50,13 @@ class TrainConfig:
     ema: float = 0.999
     p_speech: float = 0.5
     # Share of the styled windows given speech, the motion time-warped to it (training/pairing.py);
-    # off by default: the runs with it did not make the audio matter more (models/generator/README.md).
+    # off by default: with it the speech drives the motion more, but a style prompt with speech
+    # raises both arms, as the styled takes (mostly raising and waving) do (models/generator/README.md).
     p_paired: float = 0.0
     paired_utterances: int = 120  # espeak-ng utterances made for it
     paired_recorded_share: float = 0.5  # of those windows, the share with the recorded speech of the takes trained on
+    speech_normal: float = 0.5  # share of the speech takes' windows shown with the style "normal"
+    paired_contents: tuple[str, ...] = ()  # the Bandai contents that may be paired with speech; empty: all
     seed: int = 0
     threads: int = 0  # torch threads per process; 0 = torch's default
     out_dir: str = str(DEFAULT_OUT)
@@ -195,7 +198,7 @@ def train(cfg: GeneratorConfig, tc: TrainConfig) -> TrainResult:
     normalizer, basis = fit_representation(cfg, styled, speech)
     paired = paired_speech(tc, styled, speech)
     sampler = WindowSampler(styled, speech, cfg, normalizer, style_embedding_table(), tc.p_speech, basis, paired, tc.p_paired,
-                            tc.paired_recorded_share)
+                            tc.paired_recorded_share, tc.speech_normal, frozenset(tc.paired_contents))
     sched = DDIMScheduler(cfg.train_steps, cfg.schedule)
     ab = torch.tensor(sched.alphas_cumprod, dtype=torch.float32, device=device)
 

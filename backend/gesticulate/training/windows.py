@@ -42,10 +42,12 @@ class WindowSampler:
     """Draws windows: a fraction ``p_speech`` from the speech clips, the rest from the styled ones.
 
     ``style_embeddings`` maps a style label to the embeddings of its paraphrases; one is
-    drawn per window. Speech clips (no style label) are shown as "normal" half of the time
-    so that speech and a style prompt are seen together. A fraction ``p_paired`` of the
-    styled windows is paired with speech from ``paired`` (``training/pairing.py``: recorded
-    and espeak-ng speech): the motion time-warped to the speech's clock, no text.
+    drawn per window. Speech clips (no style label) are shown as "normal" a fraction
+    ``p_speech_normal`` of the time, so that speech and a style prompt are seen together where
+    nothing else shows them. A fraction ``p_paired`` of the styled windows is paired with speech
+    from ``paired`` (``training/pairing.py``: recorded and espeak-ng speech): the motion
+    time-warped to the speech's clock, with the recorded speech's own words; only clips whose
+    content is in ``paired_contents``, where that is given.
     """
 
     styled: list[Clip]
@@ -58,6 +60,8 @@ class WindowSampler:
     paired: list[PairedSpeech] = field(default_factory=list)
     p_paired: float = 0.0
     paired_recorded_share: float = 0.5  # of the paired windows, drawn from recorded speech (where the pool has any)
+    p_speech_normal: float = 0.5
+    paired_contents: frozenset[str] = frozenset()  # empty: any styled clip may be paired
 
     def __post_init__(self) -> None:
         if not self.styled and not self.speech:
@@ -91,7 +95,8 @@ class WindowSampler:
             motion = clip.motion
             if clip.mirror_motion is not None and rng.random() < 0.5:
                 motion = clip.mirror_motion
-            if not is_speech and self.paired and rng.random() < self.p_paired:
+            pairable = not self.paired_contents or clip.content in self.paired_contents
+            if not is_speech and self.paired and pairable and rng.random() < self.p_paired:
                 speech = self.paired[rng.choice(len(self.paired), p=self._paired_p)]
                 a0 = int(rng.integers(0, max(speech.frames - w, 0) + 1))
                 clock = _window(speech.clock, a0, w, pad_edge=True)
@@ -99,6 +104,9 @@ class WindowSampler:
                 window = warp_motion(motion, clock, m0)
                 audio[b] = _window(speech.audio, a0, w, pad_edge=False)
                 keep[b, 0] = float(rng.random() >= cfg.p_drop_audio)
+                if speech.text is not None:
+                    text[b] = _window(speech.text, a0, w, pad_edge=False)
+                    keep[b, 1] = float(rng.random() >= cfg.p_drop_text)
             else:
                 start = int(rng.integers(0, max(clip.frames - w, 0) + 1))
                 window = _window(motion, start, w, pad_edge=True)
@@ -110,7 +118,9 @@ class WindowSampler:
                     keep[b, 1] = float(rng.random() >= cfg.p_drop_text)
             z = self.normalizer.encode(np.asarray(window, dtype=np.float64))  # as numpy promoted it
             x0[b] = z if self.basis is None else self.basis.encode(z)
-            label = clip.style if clip.style is not None else ("normal" if is_speech and rng.random() < 0.5 else None)
+            label = clip.style
+            if label is None and is_speech and rng.random() < self.p_speech_normal:
+                label = "normal"
             if label is not None and label in self.style_embeddings:
                 table = self.style_embeddings[label]
                 style[b] = table[rng.integers(len(table))]
