@@ -14,7 +14,11 @@ def test_the_shipped_idle_motion_is_what_the_command_draws(synthesizer: Synthesi
     assert shipped.num_frames == drawn.num_frames == round(IdleConfig().seconds * 30)
     # float16 storage; the same onnx model and seed draw the same motion.
     np.testing.assert_allclose(np.abs(np.sum(shipped.rotations * drawn.rotations, axis=-1)), 1.0, atol=2e-3)
-    np.testing.assert_allclose(shipped.root_positions, drawn.root_positions, atol=0.05)
+    # The root's x and z are its per-frame steps summed: a few thousandths of a centimetre per frame
+    # between numpy / onnxruntime builds add up to most of a centimetre over the loop, so its steps
+    # are compared, and its height, which is not summed.
+    np.testing.assert_allclose(np.diff(shipped.root_positions, axis=0), np.diff(drawn.root_positions, axis=0), atol=0.01)
+    np.testing.assert_allclose(shipped.root_positions[:, 1], drawn.root_positions[:, 1], atol=0.05)
 
 
 def test_idle_stands_with_its_arms_down() -> None:
