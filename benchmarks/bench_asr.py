@@ -142,7 +142,9 @@ def whisper_systems(whisper: WhisperRecognizer, whole: WhisperRecognizer) -> lis
     for beam in BEAMS:
         name = f"{whisper.model_dir.name}, " + ("greedy" if beam == 1 else f"beam {beam}")
         out.append((name + (DEFAULT_MARK if beam == whisper.config.beam_size else ""), whisper.configured(beam_size=beam)))
-    return [*out, whole_window_system(whisper, whole)]
+    uncut = (f"{whisper.model_dir.name} default, Whisper's own word times (not cut to the speech)",
+             whisper.configured(trim_words_to_speech=False))
+    return [*out, uncut, whole_window_system(whisper, whole)]
 
 
 def whole_window_system(whisper: WhisperRecognizer, whole: WhisperRecognizer) -> tuple[str, WhisperRecognizer]:

@@ -17,12 +17,14 @@ from gesticulate.transcript.whisper import (
     WhisperRecognizer,
     _EncoderReuse,
     _ShortEncoder,
+    is_stock_phrase,
     split_word,
     tidy,
+    trim_to_speech,
     unpadded_frames,
 )
 from gesticulate.transcript.words import Word
-from tests.transcript.speech import RATE, Speech, babble, band, inside, organ, say_in
+from tests.transcript.speech import RATE, Speech, babble, band, inside, lay_out, organ, say_in
 
 needs_espeak = pytest.mark.skipif(shutil.which("espeak-ng") is None, reason="espeak-ng (Debian package) makes the speech")
 
@@ -70,6 +72,29 @@ def test_almost_no_words_out_of_a_minute_of_babble(whisper: WhisperRecognizer) -
     # bit more careful." 126 times; the compression-ratio and log-probability checks must drop it.
     heard = whisper.transcribe(babble(60), RATE)
     assert len(heard.words) <= 3
+
+
+def test_a_word_reaching_over_a_pause_gives_the_stretch_before_it_to_its_neighbour() -> None:
+    mask = np.zeros(100, bool)
+    mask[10:40] = mask[60:80] = True  # speech 0.1-0.4 s and 0.6-0.8 s, 10 ms frames
+    words = [Word("today", 0.1, 0.3), Word("i", 0.3, 0.65), Word("would", 0.65, 0.8), Word("ah", 0.85, 0.95)]
+    trimmed = trim_to_speech(words, mask, 0.01)
+    assert [t for w in trimmed for t in (w.start, w.end)] == pytest.approx([0.1, 0.3, 0.6, 0.65, 0.65, 0.8, 0.85, 0.95])
+    early_end = trim_to_speech([Word("today", 0.1, 0.62), Word("i", 0.62, 0.7)], mask, 0.01)
+    assert (early_end[0].end, early_end[1].start) == pytest.approx((0.4, 0.62))  # the pause after it given up too
+
+
+def test_stock_phrases_are_whole_windows_of_what_whisper_says_over_noise() -> None:
+    assert is_stock_phrase(" Thank you very much.") and is_stock_phrase("Thank you. Thank you. Thanks!")
+    assert not is_stock_phrase(" Thank you for coming.") and not is_stock_phrase("") and not is_stock_phrase(" ...")
+
+
+@needs_espeak
+def test_a_spoken_thank_you_is_kept(whisper: WhisperRecognizer) -> None:
+    # The stock-phrase checks must leave a clearly spoken one alone, even when it is all that is said.
+    for said in ("Thank you very much.", "Thank you."):  # the short one is decoded at a log-probability of -0.74
+        heard = whisper.transcribe(lay_out([said], [1.0]).samples, RATE)
+        assert " ".join(w.text for w in heard.words) == said.lower().rstrip(".")
 
 
 @needs_espeak

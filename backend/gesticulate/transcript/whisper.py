@@ -10,7 +10,11 @@
 - A beam of 3 by default (`beam_size`; 1 is greedy), one temperature fallback; a window
   whose result still fails the compression-ratio (repetition loops, as on babble) or mean
   log-probability threshold (a stricter one where Whisper itself doubts there is speech) is
-  dropped, not kept as faster-whisper would. No conditioning on the
+  dropped, not kept as faster-whisper would. A window saying only one of Whisper's stock phrases
+  ("Thank you.", "Thanks for watching!": what its subtitle training data ends on) is dropped on
+  milder doubt: on babble a beam of 3 ends with "Thank you very much." that passes both checks,
+  and the stock phrases are most of what Whisper invents over non-speech (Barański et al. 2025,
+  "bag of hallucinations"). No conditioning on the
   previous window's text (it carries a loop on); a streamed chunk gets the words known before
   it as its prompt instead.
 - The encoder reads a window's speech and `encoder_tail_frames` after it (at least
@@ -19,6 +23,10 @@
   0.3-0.4 s instead of 1.4 s. The tail keeps the accuracy: with 1 s the last window of a take
   lost words, with 5 s some words' times slipped into the sentence before; with 3 s the WERs and
   the word times are the full window's within a few words (docs/ASR.md).
+- Whisper's word times come from its cross-attention, which gives a pause to the word after it
+  ("i" of "... today. I would" began 1.1 s early, on one CPU and not another); each word is cut
+  to the speech the energy VAD hears inside it (pauses of 0.3 s or more), so the gesture placed
+  on a word's one-third point lands on the word, not in the pause before it.
 - CTranslate2 releases the GIL while it decodes, so recognition runs in the caller's thread:
   unlike pocketsphinx, no worker processes.
 """
@@ -26,6 +34,7 @@
 from __future__ import annotations
 
 import copy
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -36,9 +45,17 @@ import numpy as np
 from gesticulate.audio.decode import DEFAULT_SAMPLE_RATE, resample
 from gesticulate.transcript.asr_model import DEFAULT_MODEL_DIR, FALLBACK_HINT, AsrModelError, check_folder, verify_packaged
 from gesticulate.transcript.recognizer import ENGLISH, Recognizer, Transcription
+from gesticulate.transcript.vad import VadConfig, speech_mask
 from gesticulate.transcript.words import Word, normalize_text
 
 WINDOW_FRAMES = 3000  # Whisper's 30 s window, in 10 ms mel frames
+VAD = VadConfig()  # the energy VAD whose speech frames the word times are cut to
+# What Whisper says over non-speech, normalised; a window of only these is held to the stock-phrase checks.
+STOCK_PHRASES = frozenset({
+    "thank you", "thank you very much", "thank you so much", "thanks", "thanks for watching",
+    "thank you for watching", "thanks for listening", "thank you for listening", "please subscribe",
+    "subscribe", "bye", "bye bye", "you", "so", "okay", "oh",
+})
 
 
 @dataclass(frozen=True)
@@ -62,6 +79,12 @@ class WhisperConfig:
     # 60 s of babble a beam of 3 ends with "Thank you very much." at no-speech 0.78 and -0.90; real speech
     # measured no-speech <= 0.37 and >= -0.33 (the BEAT2 take, 40 espeak-ng sentences).
     doubtful_log_prob_threshold: float = -0.5
+    # A window of stock phrases only (STOCK_PHRASES) is dropped when its no-speech probability is over this: the babble's
+    # "Thank you very much." came at 0.56 (log-probability -0.92, passing both checks above) with today's packages;
+    # spoken stock phrases at <= 0.09. Not their log-probability: a short phrase is decoded at about -0.75 when spoken.
+    stock_no_speech_threshold: float = 0.3
+    # Word times cut to the energy VAD's speech (see the header); False: Whisper's own, the baseline of bench_asr.py.
+    trim_words_to_speech: bool = True
     vad_threshold: float = 0.5  # Silero speech probability
     vad_min_silence_ms: int = 2000  # shorter pauses stay inside a speech chunk (Whisper wants context)
     vad_pad_ms: int = 400
@@ -180,8 +203,12 @@ class WhisperRecognizer(Recognizer):
                 continue
             if segment.no_speech_prob > cfg.no_speech_threshold and segment.avg_logprob < cfg.doubtful_log_prob_threshold:
                 continue
+            if segment.no_speech_prob > cfg.stock_no_speech_threshold and is_stock_phrase(segment.text):
+                continue
             for w in segment.words or []:
                 words += split_word(w.word, *clock.original(w.start, w.end))
+        if cfg.trim_words_to_speech:
+            words = trim_to_speech(words, speech_mask(x, DEFAULT_SAMPLE_RATE, VAD), VAD.frame_s)
         return Transcription(tidy(words, len(x) / DEFAULT_SAMPLE_RATE), language, probability, self.engine)
 
     def _language(self, speech: np.ndarray) -> tuple[str, float | None]:
@@ -227,6 +254,13 @@ class _SpeechClock:
         return start + shift, end + shift
 
 
+def is_stock_phrase(text: str) -> bool:
+    """Whether a window's text is only Whisper's stock phrases ("Thank you. Thank you.")."""
+    sentences = [" ".join(normalize_text(part)) for part in re.split(r"[.!?]+", text)]
+    said = [s for s in sentences if s]
+    return bool(said) and all(s in STOCK_PHRASES for s in said)
+
+
 def split_word(text: str, start: float, end: float) -> list[Word]:
     """Whisper's word (" Hello,", " well-known") as normalised words, its time shared by their length."""
     tokens = normalize_text(text)
@@ -235,6 +269,32 @@ def split_word(text: str, start: float, end: float) -> list[Word]:
     weights = np.cumsum([0] + [len(t) for t in tokens]) / sum(len(t) for t in tokens)
     edges = start + weights * (end - start)
     return [Word(t, float(a), float(b)) for t, a, b in zip(tokens, edges[:-1], edges[1:], strict=True)]
+
+
+def trim_to_speech(words: list[Word], mask: np.ndarray, frame_s: float) -> list[Word]:
+    """Each word cut to the speech inside it. A word reaching over a pause into the stretch of speech that its
+    neighbour is heard in gives that stretch up to the neighbour; a word with no speech inside is left as it is."""
+    runs = np.cumsum(np.diff(np.concatenate([[False], mask]).astype(np.int8)) == 1) * mask  # 0: no speech, k: k-th
+    n = len(mask)
+
+    def run_at(t: float) -> int:
+        return int(runs[min(max(int(t / frame_s), 0), n - 1)]) if n else 0
+
+    out: list[Word] = []
+    for i, w in enumerate(words):
+        a, b = min(int(w.start / frame_s), n), min(int(np.ceil(w.end / frame_s)), n)
+        inside = runs[a:b]
+        kept = [int(k) for k in np.unique(inside[inside > 0])]
+        if len(kept) > 1 and i > 0 and kept[0] == run_at(words[i - 1].end - frame_s / 2):
+            kept = kept[1:]
+        if len(kept) > 1 and i + 1 < len(words) and kept[-1] == run_at(words[i + 1].start + frame_s / 2):
+            kept = kept[:-1]
+        heard = np.flatnonzero(np.isin(inside, kept)) if kept else np.zeros(0, np.int64)
+        if len(heard) == 0:
+            out.append(w)
+            continue
+        out.append(Word(w.text, max(w.start, (a + heard[0]) * frame_s), min(w.end, (a + heard[-1] + 1) * frame_s)))
+    return out
 
 
 def tidy(words: list[Word], duration: float) -> list[Word]:
