@@ -140,3 +140,46 @@ def test_a_window_asked_about_again_comes_from_the_cache(retriever, tmp_path) ->
     windows = sum(max(1, len(words) - n + 1) for n in (3, 5, 7))
     assert 0 < len(encoded) < windows, "the windows of the first words are not encoded again"
     assert counting.candidates(words, feats[:60], cache) != [] and len(cache) > windows, "fewer features: asked anew"
+
+
+@needs_model
+@needs_espeak
+def test_a_negated_word_places_nothing_unless_the_type_shows_the_negation(retriever, tmp_path) -> None:
+    from dataclasses import replace
+
+    loose = replace(retriever, margin=-2.0)  # every window's best unit is a candidate
+    y, words = _speak("I think I will go shopping if I am not that tired.", tmp_path / "tired.wav")
+    tired = [i for i, w in enumerate(words) if w.text.strip(".,").lower() == "tired"]
+    kept = loose.candidates(words, _features(y))
+    assert kept and all(p.word not in tired or p.type in retriever._negating for p in kept)
+    y, words = _speak("I think I will go shopping because I am so tired.", tmp_path / "so.wav")
+    tired = [i for i, w in enumerate(words) if w.text.strip(".,").lower() == "tired"]
+    assert any(p.word in tired for p in loose.candidates(words, _features(y)))
+    assert {"NO", "NOT_ME", "DONT_LIKE"} <= retriever._negating
+
+
+@needs_model
+@needs_espeak
+def test_a_unit_is_anchored_on_a_content_word_where_its_window_has_one(retriever, tmp_path) -> None:
+    from dataclasses import replace
+
+    from gesticulate.text.english import is_function_word
+    from gesticulate.transcript.words import normalize_word
+
+    loose = replace(retriever, margin=-2.0)
+    # Every window of three words or more holds a content word here.
+    y, words = _speak("Monday mornings the whole team feels tired, then lunch arrives and spirits lift.", tmp_path / "w.wav")
+    found = loose.candidates(words, _features(y))
+    assert found
+    for p in found:
+        said = normalize_word(words[p.word].text)
+        keyword = retriever.keywords.word_matches(said, retriever.type_index[p.type])
+        assert keyword or not is_function_word(said), (said, p.type)
+    y, words = _speak("After you.", tmp_path / "after.wav")  # function words only: an idiom still gets its gesture
+    assert loose.candidates(words, _features(y))
+
+
+def _features(y: np.ndarray) -> np.ndarray:
+    from gesticulate.audio.features import audio_features
+
+    return audio_features(y)

@@ -8,16 +8,19 @@ import shutil
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gesticulate.paths import REPO_ROOT
+from gesticulate.paths import BEAT2_TAKE, REPO_ROOT
 from gesticulate.retrieval.config import TextTuneConfig
 from gesticulate.retrieval.data import BUILD_DIR, RetrievalData
 
+if TYPE_CHECKING:  # run-time retrieval loads onnxruntime: imported where it runs
+    from gesticulate.retrieval.inference import Retriever
+
 RUNS_DIR = BUILD_DIR / "runs"
 OLD_MODEL_DIR = REPO_ROOT / "build" / "retrieval-old"  # a copy of the previous models/retrieval, for its row
-BEAT2_TAKE = "2_scott_0_1_1"
 TUNE_TEXT = TextTuneConfig()  # the full model's MiniLM tuning by default
 LABEL_TOLERANCE_S = 0.6  # a placement's word within this of a labelled word counts for it
 
@@ -241,8 +244,10 @@ def query_cost(data: RetrievalData, seconds: float = 60.0) -> dict[str, float]:
             "placements_on_topic": on_topic, "sentences": len(spans)}
 
 
-def eval_semantic(data_root: Path, words_from: str = "recognised", model_dir: Path | None = None) -> dict[str, object]:
-    """The BEAT2 take: the retriever's placements against the labelled words (data/beat2_labels.json).
+def eval_semantic(data_root: Path, words_from: str = "recognised", model_dir: Path | None = None,
+                  retriever: Retriever | None = None) -> dict[str, object]:
+    """The BEAT2 take: the retriever's placements against the labelled words (data/beat2_labels.json); ``retriever``
+    (default: the one in ``model_dir``, else models/retrieval) for another setting of the run time.
 
     A placement counts for a label when its word lies within ``LABEL_TOLERANCE_S`` of the labelled word and has
     its type; precision over placements, recall over labels, placements per minute of speech.
@@ -275,7 +280,7 @@ def eval_semantic(data_root: Path, words_from: str = "recognised", model_dir: Pa
         rec = load_recognizer(AsrConfig.from_env(threads=1))
         said = [w for w in rec.recognize(audio, 16000) if normalize_word(w.text)]
         engine = type(rec).__name__
-    retriever = Retriever(model_dir=model_dir or DEFAULT_DIR)
+    retriever = retriever or Retriever(model_dir=model_dir or DEFAULT_DIR)
     t0 = time.perf_counter()
     placed = retriever.retrieve_features(said, audio_features(audio))
     seconds = time.perf_counter() - t0

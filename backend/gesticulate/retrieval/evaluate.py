@@ -30,7 +30,14 @@ from numpy.typing import NDArray
 
 from gesticulate.retrieval.batches import MotionStats, pair_unit, sample
 from gesticulate.retrieval.data import BUILD_DIR, NULL, RetrievalData, audio_path, load_speech, with_model_text
-from gesticulate.retrieval.inference import HEAD_NPZ, TEXT_DIR, KeywordIndex, SpeechQueryEncoder, model_text_encoder
+from gesticulate.retrieval.inference import (
+    HEAD_NPZ,
+    TEXT_DIR,
+    KeywordIndex,
+    Retriever,
+    SpeechQueryEncoder,
+    model_text_encoder,
+)
 from gesticulate.text.encoder import TextEncoder
 from gesticulate.transcript.words import Word, normalize_word
 
@@ -227,24 +234,11 @@ def window_decision(model_dir: Path, data: RetrievalData, transcripts: dict[int,
     margin. Its margin (best balanced accuracy on the even-hash half, figures on the odd half) is the one
     ``threshold.json`` keeps: a margin chosen on whole-sentence embeddings let 2 of 3 neutral sentences place a
     unit somewhere in their windows. ``transcripts``: the same at that margin on recognised words."""
-    from gesticulate.retrieval.inference import Retriever
-
     retriever = Retriever(model_dir=model_dir, margin=float("-inf"))
     n_types = len(data.types)
-
-    def best(items: list[int], words: dict[int, list[Word]] | None) -> tuple[NDArray, NDArray]:
-        scores, kinds = np.full(len(items), -np.inf), np.full(len(items), -1)
-        for k, i in enumerate(items):
-            said = [w for w in (data.words[i] if words is None else words[i]) if normalize_word(w.text)]
-            found = retriever.candidates(said, data.audio[i].astype(np.float32)) if said else []
-            if found:
-                top = max(found, key=lambda p: p.score)
-                scores[k], kinds[k] = top.score, data.types.index(top.type)
-        return scores, kinds
-
     test = [i for i, it in enumerate(data.items) if it.split == "test"]
     labels = [data.label(i) for i in test]
-    scores, kinds = best(test, None)
+    scores, kinds = placement_scores(retriever, data, test)
     out: dict[str, object] = gesture_decision(scores, kinds, labels, n_types, fit_half(data, test))
     margin = cast(float, out["margin"])
     out["criterion"] = f"placement's windows over each held-out sentence; {out['criterion']}"
@@ -252,11 +246,26 @@ def window_decision(model_dir: Path, data: RetrievalData, transcripts: dict[int,
     out["neutral_placed"] = float((scores[lab == n_types] >= margin).mean())
     if transcripts:
         sub = [i for i in test if i in transcripts]
-        s_scores, s_kinds = best(sub, transcripts)
+        s_scores, s_kinds = placement_scores(retriever, data, sub, transcripts)
         p, r, wrong = decision_at(margin, s_scores, s_kinds, [data.label(i) for i in sub], n_types,
                                   np.ones(len(sub), bool))
         out["recognised"] = {"n": len(sub), "precision": p, "recall": r, "wrong_type_share": wrong}
     return out
+
+
+def placement_scores(retriever: Retriever, data: RetrievalData, items: list[int],
+                     words: dict[int, list[Word]] | None = None) -> tuple[NDArray, NDArray]:
+    """Per item, the best score over no gesture among the run time's candidates (-inf where none) and its type's
+    index (-1); ``words``: transcripts instead of the items' own words. ``retriever`` should keep every window
+    (a margin of -inf) so that any margin can be applied afterwards."""
+    scores, kinds = np.full(len(items), -np.inf), np.full(len(items), -1)
+    for k, i in enumerate(items):
+        said = [w for w in (data.words[i] if words is None else words[i]) if normalize_word(w.text)]
+        found = retriever.candidates(said, data.audio[i].astype(np.float32)) if said else []
+        if found:
+            top = max(found, key=lambda p: p.score)
+            scores[k], kinds[k] = top.score, data.types.index(top.type)
+    return scores, kinds
 
 
 def fit_half(data: RetrievalData, items: list[int]) -> NDArray[np.bool_]:

@@ -7,8 +7,13 @@ decides: the best unit by segment cosine (less its hubness correction) is a cand
 where it beats the model's no-gesture point by the margin chosen on held-out data.
 
 Placement follows the paper: the unit's one-third point lands on the matched word (the word
-carrying one of the unit's keywords, else the word whose frames best match the unit's frames
-there), so the gesture starts before the word. At most one unit plays at a time, with a
+carrying one of the unit's keywords, else the content word whose frames best match the unit's
+frames there, not an article or a pronoun; any word in a window of function words only, "after
+you"), so the gesture starts before the word. A keyword that a negator precedes ("not that
+tired") places nothing, unless the type is itself a negation (its keywords hold a negator: NO,
+NOT_ME, DONT_LIKE). Only a keyword: a unit matched by the sentence's meaning was trained on
+negated sentences of its type ("don't worry" is CALM_DOWN), and 8 held-out sentences lost their
+gesture when the rule reached those too (benchmarks/bench_placement_rules.py). At most one unit plays at a time, with a
 minimum gap between units, best candidates first. Which hand plays is chosen here, not by the
 retriever: mirror images are one type, and a one-hand unit is swapped for its mirrored twin
 where a deictic word names the other side ("on the left") or, otherwise, so that consecutive
@@ -33,6 +38,7 @@ from gesticulate.library.texts import forms, words
 from gesticulate.paths import MODELS_DIR
 from gesticulate.text.encoder import DEFAULT_DIR as TEXT_DEFAULT_DIR
 from gesticulate.text.encoder import TextEncoder
+from gesticulate.text.english import NEGATORS, is_function_word, negated
 from gesticulate.text.frames import frame_word_vectors
 from gesticulate.transcript.words import Word, normalize_word
 
@@ -61,6 +67,7 @@ class _Verdict:
     unit: int
     score: float  # over the no-gesture score
     word: int  # the matched word, in its window
+    keyword: bool  # whether that word is one of the unit's type's keywords
 
 
 # A window (its words with their times, the feature frames it reads) -> its verdict. The int8 MiniLM is run on
@@ -143,6 +150,9 @@ class Retriever:
     # (models/retrieval/README.md has both rows).
     keyword_gate: bool = False
     min_gap: float = MIN_GAP_S
+    # A negated word places nothing and no unit is anchored on a function word (the header); False: the rules' baseline
+    # (benchmarks/bench_placement_rules.py).
+    word_rules: bool = True
     # The MiniLM encoder to share (default: load models/text); a model with its own tuned MiniLM (``TEXT_DIR``)
     # encodes its windows with that one instead.
     encoder: TextEncoder | None = None
@@ -173,6 +183,8 @@ class Retriever:
         self.text = model_text_encoder(self.model_dir, self.threads) or self.encoder or default_encoder()
         self.keywords = KeywordIndex([tuple(t["keywords"]) for t in self.types])
         self._unit_type = np.array([self.type_index[u["type"]] for u in self.units])
+        # Types that show a negation themselves: a negator before their word is what they show.
+        self._negating = {t["name"] for t in self.types if any(w in NEGATORS for k in t["keywords"] for w in words(k))}
         self._doc = {u["id"]: u for u in self.units}
 
     def spoken_units(self, said: list[Word]) -> NDArray[np.bool_]:
@@ -216,6 +228,7 @@ class Retriever:
         """Every window's best unit where it beats no gesture; each window's verdict kept in ``cache`` (a stream
         asks again about words it asked about before)."""
         cands: list[Placement] = []
+        tokens = [normalize_word(w.text) for w in said]
         for n in WINDOW_WORDS:
             for s in range(0, max(1, len(said) - n + 1)):
                 win = said[s : s + n]
@@ -230,6 +243,8 @@ class Retriever:
                 if verdict is None:
                     continue
                 u = self.units[verdict.unit]
+                if self.word_rules and verdict.keyword and u["type"] not in self._negating and negated(tokens, s + verdict.word):
+                    continue
                 dur = u["frames"] / u["fps"]
                 w = said[s + verdict.word]
                 start = max(0.0, w.start - dur / 3)
@@ -249,7 +264,8 @@ class Retriever:
         score = float(scores[best]) - null
         if score < (self.margin or 0.0):
             return None
-        return _Verdict(best, score, self._matched_word(win, frames, f0, best))
+        word, keyword = self._matched_word(win, frames, f0, best)
+        return _Verdict(best, score, word, keyword)
 
     def retrieve_features(self, said: list[Word], feats: NDArray, cache: WindowCache | None = None) -> list[Placement]:
         """The units to play: candidates best first, none overlapping another or closer than ``min_gap``."""
@@ -259,14 +275,19 @@ class Retriever:
                 chosen.append(c)
         return choose_hands(sorted(chosen, key=lambda p: p.start), said, self._doc)
 
-    def _matched_word(self, win: list[Word], frames: NDArray, f0: int, unit: int) -> int:
+    def _matched_word(self, win: list[Word], frames: NDArray, f0: int, unit: int) -> tuple[int, bool]:
+        """The word carrying the unit's type's keyword (and True), else the content word, or in a window of function
+        words only any word, whose frames best match the unit's anchor frames (and False)."""
         t = int(self._unit_type[unit])
         for i, w in enumerate(win):
             if self.keywords.word_matches(w.text, t):
-                return i
+                return i, True
         anchor = self.anchor[unit].mean(0)
-        best, best_score = 0, -np.inf
-        for i, w in enumerate(win):
+        content = [i for i, w in enumerate(win) if not (self.word_rules and is_function_word(normalize_word(w.text)))]
+        candidates = content or list(range(len(win)))
+        best, best_score = candidates[0], -np.inf
+        for i in candidates:
+            w = win[i]
             a = max(0, int(w.start * FPS) - f0)
             b = min(len(frames), max(a + 1, int(np.ceil(w.end * FPS)) - f0))
             if a >= len(frames):
@@ -274,7 +295,7 @@ class Retriever:
             score = float((frames[a:b] @ anchor).mean())
             if score > best_score:
                 best, best_score = i, score
-        return best
+        return best, False
 
 
 def model_text_encoder(model_dir: Path, threads: int = 1) -> TextEncoder | None:
