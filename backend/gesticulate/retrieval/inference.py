@@ -12,9 +12,10 @@ frames there, not an article or a pronoun; any word in a window of function word
 you"), so the gesture starts before the word. A keyword that a negator precedes ("not that
 tired") places nothing, unless the type is itself a negation (its keywords hold a negator: NO,
 NOT_ME, DONT_LIKE). Only a keyword: a unit matched by the sentence's meaning was trained on
-negated sentences of its type ("don't worry" is CALM_DOWN), and 8 held-out sentences lost their
-gesture when the rule reached those too (benchmarks/bench_placement_rules.py). At most one unit plays at a time, with a
-minimum gap between units, best candidates first. Which hand plays is chosen here, not by the
+negated sentences of its type ("don't worry" is CALM_DOWN); a first version that reached those
+too, and dropped windows of function words only, cost 7 held-out sentences their gesture, this
+one 2 (benchmarks/bench_placement_rules.py). At most one unit plays at a time, with a minimum
+gap between units, best candidates first. Which hand plays is chosen here, not by the
 retriever: mirror images are one type, and a one-hand unit is swapped for its mirrored twin
 where a deictic word names the other side ("on the left") or, otherwise, so that consecutive
 one-hand gestures alternate hands.
@@ -150,8 +151,8 @@ class Retriever:
     # (models/retrieval/README.md has both rows).
     keyword_gate: bool = False
     min_gap: float = MIN_GAP_S
-    # A negated word places nothing and no unit is anchored on a function word (the header); False: the rules' baseline
-    # (benchmarks/bench_placement_rules.py).
+    # A negated keyword places nothing, and a unit anchors on a content word where its window has one (the header);
+    # False: the rules' baseline (benchmarks/bench_placement_rules.py).
     word_rules: bool = True
     # The MiniLM encoder to share (default: load models/text); a model with its own tuned MiniLM (``TEXT_DIR``)
     # encodes its windows with that one instead.
